@@ -1,0 +1,206 @@
+//! Per-face and per-vertex geometric quantities computed from the positions.
+//!
+//! Conventions: a face's normal follows the right-hand rule over its corners (counter-clockwise
+//! seen from the side it points to); areas are unsigned.
+
+use crate::TriMesh;
+use crate::math::{cross, norm, normalized, scale, sub};
+
+/// Relative threshold under which a face counts as having zero area: `|e1 x e2|` below
+/// `DEGENERATE_REL * (longest edge)^2`. `1e-12` is a few thousand ulps of the squared edge length,
+/// so it catches faces that are exactly collinear in exact arithmetic and only rounding noise in
+/// floats, while a genuine sliver with an aspect ratio up to about 1e12 still counts as a face.
+/// Relative to the face's own size, so the test does not change with the mesh's scale.
+pub const DEGENERATE_REL: f64 = 1e-12;
+
+/// Twice the signed area vector `(p1 - p0) x (p2 - p0)` of face `fi`.
+#[inline]
+pub fn face_area_vector(mesh: &TriMesh, fi: usize) -> [f64; 3] {
+    let [p0, p1, p2] = mesh.face_positions(fi);
+    cross(sub(p1, p0), sub(p2, p0))
+}
+
+/// Whether face `fi` repeats a vertex or has zero area (see [`DEGENERATE_REL`]).
+pub fn is_degenerate(mesh: &TriMesh, fi: usize) -> bool {
+    let f = mesh.faces()[fi];
+    if f[0] == f[1] || f[1] == f[2] || f[0] == f[2] {
+        return true;
+    }
+    let [p0, p1, p2] = mesh.face_positions(fi);
+    let longest2 = [sub(p1, p0), sub(p2, p1), sub(p0, p2)]
+        .iter()
+        .map(|e| crate::math::dot(*e, *e))
+        .fold(0.0, f64::max);
+    norm(face_area_vector(mesh, fi)) <= DEGENERATE_REL * longest2
+}
+
+/// Face areas.
+pub fn face_areas(mesh: &TriMesh) -> Vec<f64> {
+    (0..mesh.n_faces())
+        .map(|fi| 0.5 * norm(face_area_vector(mesh, fi)))
+        .collect()
+}
+
+/// Unit face normals; a zero-area face gets `[0, 0, 0]`.
+pub fn face_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
+    (0..mesh.n_faces())
+        .map(|fi| normalized(face_area_vector(mesh, fi)).unwrap_or([0.0; 3]))
+        .collect()
+}
+
+/// Area-weighted unit vertex normals: the normalised sum of the incident faces' area vectors
+/// (the `n_i` of [LJ19] eq. 1). A vertex with no faces or cancelling faces gets `[0, 0, 0]`.
+pub fn vertex_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
+    let mut acc = vec![[0.0; 3]; mesh.n_vertices()];
+    for (fi, f) in mesh.faces().iter().enumerate() {
+        let a = face_area_vector(mesh, fi);
+        for &v in f {
+            let n = &mut acc[v as usize];
+            n[0] += a[0];
+            n[1] += a[1];
+            n[2] += a[2];
+        }
+    }
+    acc.into_iter()
+        .map(|n| normalized(n).unwrap_or([0.0; 3]))
+        .collect()
+}
+
+/// Barycentric vertex areas: one third of the area of each incident face (the `a_i` of [LJ19]).
+pub fn barycentric_areas(mesh: &TriMesh) -> Vec<f64> {
+    let mut area = vec![0.0; mesh.n_vertices()];
+    for (fi, f) in mesh.faces().iter().enumerate() {
+        let third = norm(face_area_vector(mesh, fi)) / 6.0;
+        for &v in f {
+            area[v as usize] += third;
+        }
+    }
+    area
+}
+
+/// Axis-aligned bounding box.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Aabb {
+    /// Per-axis minimum.
+    pub min: [f64; 3],
+    /// Per-axis maximum.
+    pub max: [f64; 3],
+}
+
+impl Aabb {
+    /// The box of `points`, or `None` when there are none.
+    pub fn of(points: &[[f64; 3]]) -> Option<Self> {
+        let first = *points.first()?;
+        let mut b = Self {
+            min: first,
+            max: first,
+        };
+        for p in points {
+            for k in 0..3 {
+                b.min[k] = b.min[k].min(p[k]);
+                b.max[k] = b.max[k].max(p[k]);
+            }
+        }
+        Some(b)
+    }
+
+    /// Side lengths.
+    pub fn extent(&self) -> [f64; 3] {
+        sub(self.max, self.min)
+    }
+
+    /// Length of the diagonal.
+    pub fn diagonal(&self) -> f64 {
+        norm(self.extent())
+    }
+
+    /// Centre point.
+    pub fn center(&self) -> [f64; 3] {
+        scale(crate::math::add(self.min, self.max), 0.5)
+    }
+}
+
+/// Cotangents of the three corner angles of face `fi`: entry `k` is the cotangent of the angle
+/// at corner `k`, which is the weight contribution of the opposite edge (corners `k + 1`,
+/// `k + 2`). Zero for a zero-area face, so degenerate faces add nothing to a Laplacian.
+#[inline]
+pub fn face_cotangents(mesh: &TriMesh, fi: usize) -> [f64; 3] {
+    let p = mesh.face_positions(fi);
+    let twice_area = norm(face_area_vector(mesh, fi));
+    if twice_area == 0.0 {
+        return [0.0; 3];
+    }
+    let mut c = [0.0; 3];
+    for (k, ck) in c.iter_mut().enumerate() {
+        let a = sub(p[(k + 1) % 3], p[k]);
+        let b = sub(p[(k + 2) % 3], p[k]);
+        // cot = cos / sin = (a . b) / |a x b|, and |a x b| is twice the area for every corner.
+        *ck = crate::math::dot(a, b) / twice_area;
+    }
+    c
+}
+
+/// Cotangents of every face's corners (see [`face_cotangents`]).
+pub fn cotangents(mesh: &TriMesh) -> Vec<[f64; 3]> {
+    (0..mesh.n_faces())
+        .map(|fi| face_cotangents(mesh, fi))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    #[test]
+    fn unit_square_areas_normals_and_cotangents() {
+        let m = shapes::grid(1, 1, 1.0);
+        let a = face_areas(&m);
+        assert!(a.iter().all(|&x| (x - 0.5).abs() < 1e-15));
+        for n in face_normals(&m) {
+            assert!((n[2] - 1.0).abs() < 1e-15);
+        }
+        // Right isosceles triangles: cot 90 = 0, cot 45 = 1.
+        let mut c: Vec<f64> = face_cotangents(&m, 0).to_vec();
+        c.sort_by(f64::total_cmp);
+        assert!((c[0]).abs() < 1e-15 && (c[1] - 1.0).abs() < 1e-15 && (c[2] - 1.0).abs() < 1e-15);
+        let ba = barycentric_areas(&m);
+        assert!((ba.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn vertex_normals_of_octahedron_point_outwards() {
+        let m = shapes::octahedron();
+        for (p, n) in m.positions().iter().zip(vertex_normals(&m)) {
+            assert!((crate::math::dot(*p, n) - 1.0).abs() < 1e-12, "{p:?} {n:?}");
+        }
+    }
+
+    #[test]
+    fn degenerate_detection_is_scale_invariant() {
+        for s in [1e-6, 1.0, 1e6] {
+            let m = TriMesh::new(
+                vec![
+                    [0.0, 0.0, 0.0],
+                    [s, 0.0, 0.0],
+                    [2.0 * s, 0.0, 0.0],
+                    [0.0, s, 0.0],
+                ],
+                vec![[0, 1, 2], [0, 1, 3], [0, 0, 1]],
+            )
+            .unwrap();
+            assert!(is_degenerate(&m, 0));
+            assert!(!is_degenerate(&m, 1));
+            assert!(is_degenerate(&m, 2));
+        }
+    }
+
+    #[test]
+    fn bounding_box() {
+        let b = Aabb::of(&[[1.0, -2.0, 3.0], [-1.0, 4.0, 0.0]]).unwrap();
+        assert_eq!(b.min, [-1.0, -2.0, 0.0]);
+        assert_eq!(b.max, [1.0, 4.0, 3.0]);
+        assert_eq!(b.center(), [0.0, 1.0, 1.5]);
+        assert!(Aabb::of(&[]).is_none());
+    }
+}

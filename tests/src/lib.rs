@@ -1,0 +1,1 @@
+//! End-to-end tests of the cubist binary live in `tests/tests/`.
