@@ -77,19 +77,10 @@ pub fn clean(mesh: &TriMesh, params: &CleanParams) -> Cleaned {
             weld_within(mesh.positions(), tol * diag)
         }
     };
-    report.welded_vertices = representative
-        .iter()
-        .enumerate()
-        .filter(|&(i, &r)| r as usize != i)
-        .count();
-    let welded: Vec<[u32; 3]> = mesh
-        .faces()
-        .iter()
-        .map(|f| f.map(|v| representative[v as usize]))
-        .collect();
+    report.welded_vertices = representative.iter().enumerate().filter(|&(i, &r)| r as usize != i).count();
+    let welded: Vec<[u32; 3]> = mesh.faces().iter().map(|f| f.map(|v| representative[v as usize])).collect();
     // Same positions, so this only re-validates what is already valid.
-    let welded_mesh =
-        TriMesh::new(mesh.positions().to_vec(), welded).unwrap_or_else(|_| mesh.clone());
+    let welded_mesh = TriMesh::new(mesh.positions().to_vec(), welded).unwrap_or_else(|_| mesh.clone());
 
     // 2. Degenerate faces and 3. duplicates (the same vertex set, whatever the order).
     let mut seen = std::collections::HashSet::with_capacity(welded_mesh.n_faces());
@@ -133,24 +124,16 @@ pub fn clean(mesh: &TriMesh, params: &CleanParams) -> Cleaned {
             (r != u32::MAX).then_some(r)
         })
         .collect();
-    let mesh = TriMesh::new(positions, faces)
-        .unwrap_or_else(|e| unreachable!("cleaning kept indices valid: {e}"));
-    Cleaned {
-        mesh,
-        report,
-        vertex_map,
-    }
+    let mesh =
+        TriMesh::new(positions, faces).unwrap_or_else(|e| unreachable!("cleaning kept indices valid: {e}"));
+    Cleaned { mesh, report, vertex_map }
 }
 
 fn weld_exact(positions: &[[f64; 3]]) -> Vec<u32> {
     // Canonical bits: -0.0 and 0.0 are the same point.
     let key = |p: &[f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
     let mut first: HashMap<[u64; 3], u32> = HashMap::with_capacity(positions.len());
-    positions
-        .iter()
-        .enumerate()
-        .map(|(vi, p)| *first.entry(key(p)).or_insert(vi as u32))
-        .collect()
+    positions.iter().enumerate().map(|(vi, p)| *first.entry(key(p)).or_insert(vi as u32)).collect()
 }
 
 fn weld_within(positions: &[[f64; 3]], tol: f64) -> Vec<u32> {
@@ -234,18 +217,8 @@ mod tests {
                 .map(|(i, p)| p.map(|c| c + s * 1e-9 * ((i % 7) as f64 - 3.0)))
                 .collect();
             let sp = sp.with_positions(jittered).unwrap();
-            assert!(
-                clean(&sp, &CleanParams { weld: Weld::Exact })
-                    .mesh
-                    .n_vertices()
-                    > m.n_vertices()
-            );
-            let c = clean(
-                &sp,
-                &CleanParams {
-                    weld: Weld::Relative(1e-6),
-                },
-            );
+            assert!(clean(&sp, &CleanParams { weld: Weld::Exact }).mesh.n_vertices() > m.n_vertices());
+            let c = clean(&sp, &CleanParams { weld: Weld::Relative(1e-6) });
             assert_eq!(c.mesh.n_vertices(), m.n_vertices(), "scale {s}");
         }
     }

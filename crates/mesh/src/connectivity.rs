@@ -42,10 +42,7 @@ impl VertexFaces {
                 *c += 1;
             }
         }
-        Self {
-            offsets,
-            faces: out,
-        }
+        Self { offsets, faces: out }
     }
 
     /// The faces around vertex `vi`.
@@ -115,12 +112,7 @@ impl Edges {
             edge_faces.push(fi as u32);
         }
         offsets.push(edge_faces.len() as u32);
-        Self {
-            endpoints,
-            offsets,
-            edge_faces,
-            face_edges,
-        }
+        Self { endpoints, offsets, edge_faces, face_edges }
     }
 
     /// Number of unique edges.
@@ -169,12 +161,7 @@ mod tests {
 
     fn two_triangles() -> TriMesh {
         TriMesh::new(
-            vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [1.0, 1.0, 0.0],
-                [0.0, 1.0, 0.0],
-            ],
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
             vec![[0, 1, 2], [0, 2, 3]],
         )
         .unwrap()

@@ -27,25 +27,19 @@ pub fn is_degenerate(mesh: &TriMesh, fi: usize) -> bool {
         return true;
     }
     let [p0, p1, p2] = mesh.face_positions(fi);
-    let longest2 = [sub(p1, p0), sub(p2, p1), sub(p0, p2)]
-        .iter()
-        .map(|e| crate::math::dot(*e, *e))
-        .fold(0.0, f64::max);
+    let longest2 =
+        [sub(p1, p0), sub(p2, p1), sub(p0, p2)].iter().map(|e| crate::math::dot(*e, *e)).fold(0.0, f64::max);
     norm(face_area_vector(mesh, fi)) <= DEGENERATE_REL * longest2
 }
 
 /// Face areas.
 pub fn face_areas(mesh: &TriMesh) -> Vec<f64> {
-    (0..mesh.n_faces())
-        .map(|fi| 0.5 * norm(face_area_vector(mesh, fi)))
-        .collect()
+    (0..mesh.n_faces()).map(|fi| 0.5 * norm(face_area_vector(mesh, fi))).collect()
 }
 
 /// Unit face normals; a zero-area face gets `[0, 0, 0]`.
 pub fn face_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
-    (0..mesh.n_faces())
-        .map(|fi| normalized(face_area_vector(mesh, fi)).unwrap_or([0.0; 3]))
-        .collect()
+    (0..mesh.n_faces()).map(|fi| normalized(face_area_vector(mesh, fi)).unwrap_or([0.0; 3])).collect()
 }
 
 /// Area-weighted unit vertex normals: the normalised sum of the incident faces' area vectors
@@ -61,9 +55,7 @@ pub fn vertex_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
             n[2] += a[2];
         }
     }
-    acc.into_iter()
-        .map(|n| normalized(n).unwrap_or([0.0; 3]))
-        .collect()
+    acc.into_iter().map(|n| normalized(n).unwrap_or([0.0; 3])).collect()
 }
 
 /// Barycentric vertex areas: one third of the area of each incident face (the `a_i` of [LJ19]).
@@ -91,10 +83,7 @@ impl Aabb {
     /// The box of `points`, or `None` when there are none.
     pub fn of(points: &[[f64; 3]]) -> Option<Self> {
         let first = *points.first()?;
-        let mut b = Self {
-            min: first,
-            max: first,
-        };
+        let mut b = Self { min: first, max: first };
         for p in points {
             for k in 0..3 {
                 b.min[k] = b.min[k].min(p[k]);
@@ -142,9 +131,7 @@ pub fn face_cotangents(mesh: &TriMesh, fi: usize) -> [f64; 3] {
 
 /// Cotangents of every face's corners (see [`face_cotangents`]).
 pub fn cotangents(mesh: &TriMesh) -> Vec<[f64; 3]> {
-    (0..mesh.n_faces())
-        .map(|fi| face_cotangents(mesh, fi))
-        .collect()
+    (0..mesh.n_faces()).map(|fi| face_cotangents(mesh, fi)).collect()
 }
 
 #[cfg(test)]
@@ -180,12 +167,7 @@ mod tests {
     fn degenerate_detection_is_scale_invariant() {
         for s in [1e-6, 1.0, 1e6] {
             let m = TriMesh::new(
-                vec![
-                    [0.0, 0.0, 0.0],
-                    [s, 0.0, 0.0],
-                    [2.0 * s, 0.0, 0.0],
-                    [0.0, s, 0.0],
-                ],
+                vec![[0.0, 0.0, 0.0], [s, 0.0, 0.0], [2.0 * s, 0.0, 0.0], [0.0, s, 0.0]],
                 vec![[0, 1, 2], [0, 1, 3], [0, 0, 1]],
             )
             .unwrap();

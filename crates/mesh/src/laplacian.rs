@@ -46,21 +46,13 @@ impl CsrMatrix {
         for r in 0..n {
             offsets[r + 1] += offsets[r];
         }
-        Self {
-            n,
-            offsets,
-            cols,
-            values,
-        }
+        Self { n, offsets, cols, values }
     }
 
     /// The `(col, value)` entries of row `r`.
     pub fn row(&self, r: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
         let range = self.offsets[r]..self.offsets[r + 1];
-        self.cols[range.clone()]
-            .iter()
-            .map(|&c| c as usize)
-            .zip(self.values[range].iter().copied())
+        self.cols[range.clone()].iter().map(|&c| c as usize).zip(self.values[range].iter().copied())
     }
 
     /// Entry `(r, c)`, zero when not stored.
@@ -79,9 +71,7 @@ impl CsrMatrix {
 
     /// `y = A x` for one column of values.
     pub fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
-        (0..self.n)
-            .map(|r| self.row(r).map(|(c, v)| v * x[c]).sum())
-            .collect()
+        (0..self.n).map(|r| self.row(r).map(|(c, v)| v * x[c]).sum()).collect()
     }
 }
 
@@ -109,11 +99,7 @@ mod tests {
 
     #[test]
     fn rows_sum_to_zero_and_matrix_is_symmetric() {
-        for m in [
-            shapes::icosphere(2),
-            shapes::torus(10, 7, 1.0, 0.4),
-            shapes::grid(5, 4, 0.3),
-        ] {
+        for m in [shapes::icosphere(2), shapes::torus(10, 7, 1.0, 0.4), shapes::grid(5, 4, 0.3)] {
             let l = cotan_laplacian(&m);
             for r in 0..l.n {
                 let s: f64 = l.row(r).map(|(_, v)| v).sum();
@@ -143,10 +129,7 @@ mod tests {
                     assert!((l.get(r, n) + 1.0).abs() < 1e-12);
                 }
                 let off: f64 = l.row(r).filter(|&(c, _)| c != r).map(|(_, v)| v).sum();
-                assert!(
-                    (off + 4.0).abs() < 1e-12,
-                    "only the four axis neighbours are non-zero"
-                );
+                assert!((off + 4.0).abs() < 1e-12, "only the four axis neighbours are non-zero");
             }
         }
     }
@@ -156,11 +139,7 @@ mod tests {
         let (nx, ny) = (5, 5);
         let m = shapes::grid(nx, ny, 1.0);
         let l = cotan_laplacian(&m);
-        let f: Vec<f64> = m
-            .positions()
-            .iter()
-            .map(|p| 2.0 * p[0] - 3.0 * p[1] + 1.0)
-            .collect();
+        let f: Vec<f64> = m.positions().iter().map(|p| 2.0 * p[0] - 3.0 * p[1] + 1.0).collect();
         let lf = l.mul_vec(&f);
         for y in 1..ny {
             for x in 1..nx {

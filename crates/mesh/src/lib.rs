@@ -38,3 +38,5 @@ pub use laplacian::{CsrMatrix, cotan_laplacian};
 pub use normalize::Normalization;
 pub use topology::{Components, Topology};
 pub use trimesh::TriMesh;
+pub mod history;
+pub use history::{Collapse, History, HistoryError, RemovedFace};

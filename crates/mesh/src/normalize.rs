@@ -20,10 +20,7 @@ impl Normalization {
     /// The reference normalisation of `positions`. An empty or single-point set gets scale 1.
     pub fn reference(positions: &[[f64; 3]]) -> Self {
         let Some(bb) = Aabb::of(positions) else {
-            return Self {
-                center: [0.0; 3],
-                scale: 1.0,
-            };
+            return Self { center: [0.0; 3], scale: 1.0 };
         };
         let e = bb.extent();
         let side = e[0].max(e[1]).max(e[2]);
@@ -63,12 +60,7 @@ mod tests {
 
     #[test]
     fn normalised_frame_has_unit_largest_side_and_zero_mean() {
-        let pts = vec![
-            [1.0, 2.0, 3.0],
-            [5.0, 2.5, 3.0],
-            [2.0, 4.0, 4.0],
-            [3.0, 3.0, 7.0],
-        ];
+        let pts = vec![[1.0, 2.0, 3.0], [5.0, 2.5, 3.0], [2.0, 4.0, 4.0], [3.0, 3.0, 7.0]];
         let nrm = Normalization::reference(&pts);
         let q: Vec<_> = pts.iter().map(|&p| nrm.apply(p)).collect();
         let bb = Aabb::of(&q).unwrap();

@@ -21,16 +21,7 @@ pub fn octahedron() -> TriMesh {
         [0.0, 0.0, 1.0],
         [0.0, 0.0, -1.0],
     ];
-    let f = vec![
-        [0, 2, 4],
-        [2, 1, 4],
-        [1, 3, 4],
-        [3, 0, 4],
-        [2, 0, 5],
-        [1, 2, 5],
-        [3, 1, 5],
-        [0, 3, 5],
-    ];
+    let f = vec![[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
     build(p, f)
 }
 
@@ -192,12 +183,7 @@ mod tests {
 
     #[test]
     fn shapes_are_closed_manifolds_of_the_right_genus() {
-        for (m, genus) in [
-            (octahedron(), 0),
-            (cube(3), 0),
-            (icosphere(2), 0),
-            (torus(9, 6, 2.0, 0.5), 1),
-        ] {
+        for (m, genus) in [(octahedron(), 0), (cube(3), 0), (icosphere(2), 0), (torus(9, 6, 2.0, 0.5), 1)] {
             let t = Topology::new(&m);
             assert_eq!(t.boundary_edges, 0);
             assert_eq!(t.non_manifold_edges + t.non_manifold_vertices, 0);

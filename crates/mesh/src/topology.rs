@@ -15,9 +15,7 @@ pub(crate) struct UnionFind {
 
 impl UnionFind {
     pub(crate) fn new(n: usize) -> Self {
-        Self {
-            parent: (0..n as u32).collect(),
-        }
+        Self { parent: (0..n as u32).collect() }
     }
 
     pub(crate) fn find(&mut self, mut x: u32) -> u32 {
@@ -79,16 +77,8 @@ impl Components {
             }
             vertex_component[vi] = Some(label_of_root[root]);
         }
-        let face_component = mesh
-            .faces()
-            .iter()
-            .map(|f| label_of_root[uf.find(f[0]) as usize])
-            .collect();
-        Self {
-            vertex_component,
-            face_component,
-            count: count as usize,
-        }
+        let face_component = mesh.faces().iter().map(|f| label_of_root[uf.find(f[0]) as usize]).collect();
+        Self { vertex_component, face_component, count: count as usize }
     }
 }
 
@@ -106,18 +96,14 @@ pub fn boundary_loops(mesh: &TriMesh, edges: &Edges) -> Vec<Vec<u32>> {
         }
         let fi = edges.faces_of(ei)[0] as usize;
         let f = mesh.faces()[fi];
-        let k = (0..3)
-            .find(|&k| edges.of_face(fi)[k] as usize == ei)
-            .unwrap_or(0);
+        let k = (0..3).find(|&k| edges.of_face(fi)[k] as usize == ei).unwrap_or(0);
         half.push((f[k], f[(k + 1) % 3]));
     }
     half.sort_unstable();
     let mut used = vec![false; half.len()];
     let next_from = |a: u32, used: &[bool]| -> Option<usize> {
         let start = half.partition_point(|&(x, _)| x < a);
-        (start..half.len())
-            .take_while(|&i| half[i].0 == a)
-            .find(|&i| !used[i])
+        (start..half.len()).take_while(|&i| half[i].0 == a).find(|&i| !used[i])
     };
     let mut loops = Vec::new();
     for start in 0..half.len() {
@@ -181,9 +167,7 @@ pub fn non_manifold_vertices(mesh: &TriMesh, edges: &Edges) -> Vec<u32> {
             }
         }
     }
-    (0..mesh.n_vertices() as u32)
-        .filter(|&v| fans[v as usize] > 1)
-        .collect()
+    (0..mesh.n_vertices() as u32).filter(|&v| fans[v as usize] > 1).collect()
 }
 
 /// Whether every edge with two faces is traversed in opposite directions by them (a
@@ -313,16 +297,12 @@ impl Topology {
             t.oriented = oriented[c];
             t.euler_characteristic = t.vertices as i64 - t.edges as i64 + t.faces as i64;
             let twice = 2 - t.euler_characteristic - t.boundary_loops as i64;
-            t.genus =
-                (t.manifold && t.oriented && twice >= 0 && twice % 2 == 0).then_some(twice / 2);
+            t.genus = (t.manifold && t.oriented && twice >= 0 && twice % 2 == 0).then_some(twice / 2);
         }
 
-        let unreferenced_vertices = (0..mesh.n_vertices())
-            .filter(|&v| vf.degree(v) == 0)
-            .count();
-        let degenerate_faces = (0..mesh.n_faces())
-            .filter(|&fi| crate::geometry::is_degenerate(mesh, fi))
-            .count();
+        let unreferenced_vertices = (0..mesh.n_vertices()).filter(|&v| vf.degree(v) == 0).count();
+        let degenerate_faces =
+            (0..mesh.n_faces()).filter(|&fi| crate::geometry::is_degenerate(mesh, fi)).count();
         let mut sorted: Vec<[u32; 3]> = mesh
             .faces()
             .iter()
@@ -391,13 +371,7 @@ mod tests {
     fn bowtie_vertex_is_non_manifold_and_two_meshes_are_two_components() {
         // Two triangles sharing only vertex 0.
         let m = TriMesh::new(
-            vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [1.0, 1.0, 0.0],
-                [-1.0, 0.0, 0.0],
-                [-1.0, -1.0, 0.0],
-            ],
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0]],
             vec![[0, 1, 2], [0, 3, 4]],
         )
         .unwrap();

@@ -26,20 +26,14 @@ impl TriMesh {
     /// [`Error::TooManyVertices`] past `u32::MAX` vertices.
     pub fn new(positions: Vec<[f64; 3]>, faces: Vec<[u32; 3]>) -> Result<Self, Error> {
         if positions.len() > u32::MAX as usize {
-            return Err(Error::TooManyVertices {
-                n_vertices: positions.len(),
-            });
+            return Err(Error::TooManyVertices { n_vertices: positions.len() });
         }
         check_finite(&positions)?;
         let n = positions.len();
         for (fi, f) in faces.iter().enumerate() {
             for &index in f {
                 if index as usize >= n {
-                    return Err(Error::FaceIndexOutOfRange {
-                        face: fi,
-                        index,
-                        n_vertices: n,
-                    });
+                    return Err(Error::FaceIndexOutOfRange { face: fi, index, n_vertices: n });
                 }
             }
         }
@@ -79,10 +73,7 @@ impl TriMesh {
             });
         }
         check_finite(&positions)?;
-        Ok(Self {
-            positions,
-            faces: self.faces.clone(),
-        })
+        Ok(Self { positions, faces: self.faces.clone() })
     }
 
     /// Gives the buffers back.
@@ -94,11 +85,7 @@ impl TriMesh {
     #[inline]
     pub fn face_positions(&self, fi: usize) -> [[f64; 3]; 3] {
         let f = self.faces[fi];
-        [
-            self.positions[f[0] as usize],
-            self.positions[f[1] as usize],
-            self.positions[f[2] as usize],
-        ]
+        [self.positions[f[0] as usize], self.positions[f[1] as usize], self.positions[f[2] as usize]]
     }
 }
 
@@ -106,11 +93,7 @@ fn check_finite(positions: &[[f64; 3]]) -> Result<(), Error> {
     for (vi, p) in positions.iter().enumerate() {
         for (axis, &value) in p.iter().enumerate() {
             if !value.is_finite() {
-                return Err(Error::NonFiniteCoordinate {
-                    vertex: vi,
-                    axis,
-                    value,
-                });
+                return Err(Error::NonFiniteCoordinate { vertex: vi, axis, value });
             }
         }
     }
@@ -124,36 +107,19 @@ mod tests {
     #[test]
     fn rejects_out_of_range_index() {
         let err = TriMesh::new(vec![[0.0; 3]; 3], vec![[0, 1, 3]]).unwrap_err();
-        assert_eq!(
-            err,
-            Error::FaceIndexOutOfRange {
-                face: 0,
-                index: 3,
-                n_vertices: 3
-            }
-        );
+        assert_eq!(err, Error::FaceIndexOutOfRange { face: 0, index: 3, n_vertices: 3 });
     }
 
     #[test]
     fn rejects_nan() {
         let err = TriMesh::new(vec![[0.0, f64::NAN, 0.0]], vec![]).unwrap_err();
-        assert!(matches!(
-            err,
-            Error::NonFiniteCoordinate {
-                vertex: 0,
-                axis: 1,
-                ..
-            }
-        ));
+        assert!(matches!(err, Error::NonFiniteCoordinate { vertex: 0, axis: 1, .. }));
     }
 
     #[test]
     fn with_positions_checks_length() {
         let m = TriMesh::new(vec![[0.0; 3]; 3], vec![[0, 1, 2]]).unwrap();
         assert!(m.with_positions(vec![[1.0; 3]; 2]).is_err());
-        assert_eq!(
-            m.with_positions(vec![[1.0; 3]; 3]).unwrap().positions()[2],
-            [1.0; 3]
-        );
+        assert_eq!(m.with_positions(vec![[1.0; 3]; 3]).unwrap().positions()[2], [1.0; 3]);
     }
 }
