@@ -84,32 +84,48 @@ impl Edges {
 
     /// Builds the edge table from raw faces.
     pub fn from_faces(faces: &[[u32; 3]]) -> Self {
-        // One key per half-edge: (min, max) packed into a u64, with the half-edge id alongside;
-        // a sort of the keys groups the two (or more) half-edges of an edge together.
-        let mut keys: Vec<(u64, u32)> = Vec::with_capacity(faces.len() * 3);
+        // Half-edges bucketed by their smaller endpoint with a counting sort, then each small
+        // bucket sorted by (larger endpoint, half-edge id): the same order as one global sort of
+        // (min, max, id) keys, at O(F) plus tiny sorts instead of an O(F log F) sort of 3F keys.
+        let n_vertices = faces.iter().flatten().map(|&v| v as usize + 1).max().unwrap_or(0);
+        let mut bucket = vec![0u32; n_vertices + 1];
+        for f in faces {
+            for k in 0..3 {
+                bucket[f[k].min(f[(k + 1) % 3]) as usize + 1] += 1;
+            }
+        }
+        for i in 0..n_vertices {
+            bucket[i + 1] += bucket[i];
+        }
+        let mut cursor = bucket.clone();
+        let mut entries = vec![(0u32, 0u32); faces.len() * 3];
         for (fi, f) in faces.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (f[k], f[(k + 1) % 3]);
-                let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
-                keys.push((((lo as u64) << 32) | hi as u64, (fi * 3 + k) as u32));
+                let c = &mut cursor[a.min(b) as usize];
+                entries[*c as usize] = (a.max(b), (fi * 3 + k) as u32);
+                *c += 1;
             }
         }
-        keys.sort_unstable();
         let mut endpoints = Vec::with_capacity(faces.len() * 3 / 2 + 1);
         let mut offsets = Vec::with_capacity(faces.len() * 3 / 2 + 2);
-        let mut edge_faces = Vec::with_capacity(keys.len());
+        let mut edge_faces = Vec::with_capacity(entries.len());
         let mut face_edges = vec![[0u32; 3]; faces.len()];
-        let mut prev = u64::MAX;
-        for &(key, he) in &keys {
-            if key != prev {
-                offsets.push(edge_faces.len() as u32);
-                endpoints.push([(key >> 32) as u32, key as u32]);
-                prev = key;
+        for lo in 0..n_vertices {
+            let group = &mut entries[bucket[lo] as usize..bucket[lo + 1] as usize];
+            group.sort_unstable();
+            let mut prev = u32::MAX;
+            for &(hi, he) in group.iter() {
+                if hi != prev {
+                    offsets.push(edge_faces.len() as u32);
+                    endpoints.push([lo as u32, hi]);
+                    prev = hi;
+                }
+                let ei = (endpoints.len() - 1) as u32;
+                let (fi, k) = (he as usize / 3, he as usize % 3);
+                face_edges[fi][k] = ei;
+                edge_faces.push(fi as u32);
             }
-            let ei = (endpoints.len() - 1) as u32;
-            let (fi, k) = (he as usize / 3, he as usize % 3);
-            face_edges[fi][k] = ei;
-            edge_faces.push(fi as u32);
         }
         offsets.push(edge_faces.len() as u32);
         Self { endpoints, offsets, edge_faces, face_edges }

@@ -176,6 +176,27 @@ pub fn icosphere(subdivisions: usize) -> TriMesh {
     build(p, f)
 }
 
+/// The demo "pebble": an icosphere with `subdivisions` levels, stretched to an ellipsoid with
+/// semi-axes (1.3, 1.0, 0.8) and displaced along the radius by a few smooth lobes, so it has
+/// round regions, saddles and no symmetry a cube could snap to trivially. `subdivisions = 5`
+/// gives the 20,480-face mesh shipped as `data/pebble.ply`.
+pub fn pebble(subdivisions: usize) -> TriMesh {
+    let sphere = icosphere(subdivisions);
+    let positions = sphere
+        .positions()
+        .iter()
+        .map(|&[x, y, z]| {
+            let r = 1.0
+                + 0.12 * (3.0 * x).sin() * (2.0 * y + 1.0).sin()
+                + 0.08 * (4.0 * z + x).cos()
+                + 0.04 * (7.0 * x + 5.0 * y).sin();
+            [1.3 * r * x, r * y, 0.8 * r * z]
+        })
+        .collect();
+    let (_, faces) = sphere.into_parts();
+    build(positions, faces)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -183,7 +204,9 @@ mod tests {
 
     #[test]
     fn shapes_are_closed_manifolds_of_the_right_genus() {
-        for (m, genus) in [(octahedron(), 0), (cube(3), 0), (icosphere(2), 0), (torus(9, 6, 2.0, 0.5), 1)] {
+        for (m, genus) in
+            [(octahedron(), 0), (cube(3), 0), (icosphere(2), 0), (torus(9, 6, 2.0, 0.5), 1), (pebble(2), 0)]
+        {
             let t = Topology::new(&m);
             assert_eq!(t.boundary_edges, 0);
             assert_eq!(t.non_manifold_edges + t.non_manifold_vertices, 0);

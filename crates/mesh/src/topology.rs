@@ -191,6 +191,34 @@ fn oriented_consistently(mesh: &TriMesh, edges: &Edges, comps: &Components) -> V
     ok
 }
 
+/// Faces whose vertex set repeats an earlier face's, found per smallest vertex: two faces
+/// with the same set share their smallest vertex, so only the faces around each vertex need
+/// comparing (O(F) with small sorts rather than one sort of every face).
+fn count_duplicate_faces(mesh: &TriMesh, vf: &VertexFaces) -> usize {
+    let mut keys: Vec<[u32; 3]> = Vec::new();
+    let mut duplicates = 0;
+    for vi in 0..mesh.n_vertices() {
+        keys.clear();
+        let mut last_face = u32::MAX;
+        for &fi in vf.faces_of(vi) {
+            // A face that repeats `vi` is listed once per corner, adjacently: take it once.
+            if fi == last_face {
+                continue;
+            }
+            last_face = fi;
+            let mut key = mesh.faces()[fi as usize];
+            key.sort_unstable();
+            // Each face is compared at its smallest vertex only.
+            if key[0] as usize == vi {
+                keys.push(key);
+            }
+        }
+        keys.sort_unstable();
+        duplicates += keys.windows(2).filter(|w| w[0] == w[1]).count();
+    }
+    duplicates
+}
+
 /// Topology of one connected component.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct ComponentTopology {
@@ -303,17 +331,7 @@ impl Topology {
         let unreferenced_vertices = (0..mesh.n_vertices()).filter(|&v| vf.degree(v) == 0).count();
         let degenerate_faces =
             (0..mesh.n_faces()).filter(|&fi| crate::geometry::is_degenerate(mesh, fi)).count();
-        let mut sorted: Vec<[u32; 3]> = mesh
-            .faces()
-            .iter()
-            .map(|f| {
-                let mut s = *f;
-                s.sort_unstable();
-                s
-            })
-            .collect();
-        sorted.sort_unstable();
-        let duplicate_faces = sorted.windows(2).filter(|w| w[0] == w[1]).count();
+        let duplicate_faces = count_duplicate_faces(mesh, &vf);
 
         Self {
             vertices: mesh.n_vertices(),

@@ -1,0 +1,99 @@
+//! `cubist decimate IN OUT (--faces N | --ratio R | --max-error E) [--history FILE]`:
+//! quadric edge-collapse decimation that records every collapse.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use cubist_mesh::{CleanParams, clean};
+
+use crate::progress::Context;
+
+/// Arguments of `cubist decimate`.
+#[derive(Debug, clap::Args)]
+#[command(group(clap::ArgGroup::new("target").required(true).multiple(true).args(["faces", "ratio", "max_error"])))]
+pub struct Args {
+    /// The mesh to decimate (OBJ, PLY or STL).
+    pub input: PathBuf,
+    /// The coarse mesh to write; its vertex order is the history's coarse numbering.
+    pub output: PathBuf,
+    /// Stop at this many faces.
+    #[arg(long)]
+    pub faces: Option<usize>,
+    /// Stop at this fraction of the input's faces, in [0, 1].
+    #[arg(long)]
+    pub ratio: Option<f64>,
+    /// Refuse collapses whose error exceeds this fraction of the bounding-box diagonal.
+    #[arg(long = "max-error", value_name = "E")]
+    pub max_error: Option<f64>,
+    /// Write the collapse history here (binary, versioned), for `cubist upsample`.
+    #[arg(long, value_name = "FILE")]
+    pub history: Option<PathBuf>,
+    /// Keep boundary vertices where they are.
+    #[arg(long)]
+    pub lock_boundary: bool,
+    /// Decimate the mesh exactly as read. By default it is cleaned first (degenerate and
+    /// duplicate faces and unreferenced vertices dropped), and the history's full
+    /// resolution is the cleaned mesh (identical to the input when nothing needed cleaning).
+    #[arg(long)]
+    pub no_clean: bool,
+    /// Write the decimation report as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
+}
+
+/// Runs `cubist decimate`.
+pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
+    cubist_io::Format::from_path(&args.output)?;
+    let mut mesh = cubist_io::read_mesh(&args.input)?;
+    if !args.no_clean {
+        let cleaned = clean(&mesh, &CleanParams::default());
+        if !cleaned.report.is_noop() && !ctx.quiet {
+            let r = &cleaned.report;
+            eprintln!(
+                "cleaned {}: {} degenerate faces, {} duplicate faces, {} unreferenced vertices removed \
+                 (the full resolution is now the cleaned mesh)",
+                args.input.display(),
+                r.degenerate_faces,
+                r.duplicate_faces,
+                r.unreferenced_vertices
+            );
+        }
+        mesh = cleaned.mesh;
+    }
+    let params = cubist_decimate::Params {
+        target_faces: args.faces,
+        target_ratio: args.ratio,
+        max_error_rel: args.max_error,
+        lock_boundary: args.lock_boundary,
+        ..cubist_decimate::Params::default()
+    };
+    let bar = ctx.bar(0, "decimate");
+    let started = std::time::Instant::now();
+    let out = cubist_decimate::decimate(&mesh, &params, &mut |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })
+    .with_context(|| format!("decimating {}", args.input.display()))?;
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    cubist_io::write_mesh(&args.output, &out.coarse, &cubist_io::WriteOptions::default())?;
+    if let Some(h) = &args.history {
+        cubist_io::write_atomically(h, |w| out.history.write_to(w).map_err(std::io::Error::other))
+            .with_context(|| format!("writing the history {}", h.display()))?;
+    }
+    if let Some(r) = &args.report {
+        let mut doc = serde_json::to_value(&out.report).context("serialising the report")?;
+        doc["seconds"] = serde_json::json!(seconds);
+        let text = serde_json::to_string_pretty(&doc).context("serialising the report")?;
+        cubist_io::write_atomically(r, |w| w.write_all(text.as_bytes()))
+            .with_context(|| format!("writing the report {}", r.display()))?;
+    }
+    if !ctx.quiet {
+        let r = &out.report;
+        eprintln!(
+            "decimated {} -> {} faces ({} collapses, max error {:.3e} of the diagonal, stopped: {:?}) in {seconds:.2} s",
+            r.input_faces, r.faces, r.collapses, r.max_error_rel, r.stop
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,55 @@
+//! `cubist`: cubic stylization of 3D scans, from the command line.
+//!
+//! The binary is thin: each subcommand in [`commands`] parses its arguments, calls the library
+//! crates, and prints. Errors carry their whole cause chain (file, stage, element) and exit
+//! non-zero.
+//!
+//! The command line lives in this library so that the end-to-end tests in the workspace's
+//! `tests/` crate can build a binary from [`main`] and drive it as a real process.
+
+mod commands;
+mod progress;
+
+use clap::{Parser, Subcommand};
+
+/// Turn 3D scans into cubic sculptures while keeping their detail.
+#[derive(Debug, Parser)]
+#[command(name = "cubist", version, about, long_about = None)]
+struct Cli {
+    /// Print nothing but errors and requested output (no progress bars, no summaries).
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Print counts, bounding box, topology and defects of a mesh.
+    Info(commands::info::Args),
+    /// Convert between OBJ, PLY and STL, optionally cleaning and welding.
+    Convert(commands::convert::Args),
+    /// Quadric edge-collapse decimation, recording every collapse for upsampling.
+    Decimate(commands::decimate::Args),
+    /// Draw a flat-shaded PNG preview of a mesh from a named view.
+    Render(commands::render::Args),
+}
+
+/// Parses the process arguments, runs the subcommand, prints errors with their cause chain.
+pub fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let ctx = progress::Context { quiet: cli.quiet };
+    let result = match cli.command {
+        Command::Info(args) => commands::info::run(args, &ctx),
+        Command::Convert(args) => commands::convert::run(args, &ctx),
+        Command::Decimate(args) => commands::decimate::run(args, &ctx),
+        Command::Render(args) => commands::render::run(args, &ctx),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,56 @@
+//! Reads a mesh, decimates it, writes the coarse mesh (and optionally the history), and prints
+//! one JSON line with the time of the decimation call alone and the report:
+//!
+//! ```text
+//! cargo run --release -p cubist-decimate --example decimate_file -- IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary]
+//! ```
+//!
+//! `scripts/compare_decimation.py` runs this; `cubist decimate` prints the same line.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use cubist_decimate::{Params, decimate};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let usage = "usage: decimate_file IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary]";
+    let input = PathBuf::from(args.next().ok_or(usage)?);
+    let output = PathBuf::from(args.next().ok_or(usage)?);
+    let mut params = Params::default();
+    let mut history_path = None;
+    while let Some(flag) = args.next() {
+        let mut value = || args.next().ok_or(format!("{flag} needs a value"));
+        match flag.as_str() {
+            "--faces" => params.target_faces = Some(value()?.parse()?),
+            "--ratio" => params.target_ratio = Some(value()?.parse()?),
+            "--max-error" => params.max_error_rel = Some(value()?.parse()?),
+            "--history" => history_path = Some(PathBuf::from(value()?)),
+            "--lock-boundary" => params.lock_boundary = true,
+            _ => return Err(format!("unknown argument {flag}\n{usage}").into()),
+        }
+    }
+    let mesh = cubist_io::read_mesh(&input)?;
+    let (start, cpu_start) = (Instant::now(), cpu_seconds());
+    let out = decimate(&mesh, &params, &mut |_, _| {})?;
+    let seconds = start.elapsed().as_secs_f64();
+    let cpu = cpu_seconds().zip(cpu_start).map(|(b, a)| b - a);
+    cubist_io::write_mesh(&output, &out.coarse, &cubist_io::WriteOptions::default())?;
+    if let Some(path) = history_path {
+        let file = std::io::BufWriter::new(std::fs::File::create(&path)?);
+        out.history.write_to(file)?;
+    }
+    let line = serde_json::json!({ "decimate_seconds": seconds, "decimate_cpu_seconds": cpu, "report": out.report });
+    println!("{line}");
+    Ok(())
+}
+
+/// User + system CPU time of this process from `/proc/self/stat` (Linux; 10 ms ticks), which
+/// unlike the wall clock does not count time spent waiting for a core on a loaded machine.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}

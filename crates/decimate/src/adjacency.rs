@@ -1,0 +1,140 @@
+//! Vertex -> faces lists that grow and shrink as edges collapse, without being rebuilt.
+//!
+//! All lists live in one pool of face indices; each vertex owns a slot `(start, len, cap)`.
+//! A collapse of `removed` into `kept` writes the union of the two lists (less the faces the
+//! collapse deletes) into `kept`'s slot when it fits, else into fresh space at the pool's end;
+//! the old space is abandoned. Each collapse appends at most the size of the two fans, so the
+//! pool grows by a bounded factor over a whole decimation (about 2x on a scan) and never moves
+//! an entry twice per collapse.
+
+/// The slot of one vertex in the pool.
+#[derive(Debug, Clone, Copy, Default)]
+struct Slot {
+    start: u32,
+    len: u32,
+    cap: u32,
+}
+
+/// Growable vertex -> face lists in one flat pool.
+#[derive(Debug, Clone)]
+pub struct Adjacency {
+    slots: Vec<Slot>,
+    pool: Vec<u32>,
+}
+
+impl Adjacency {
+    /// The lists of `faces` over `n_vertices` vertices, skipping the faces `skip` names; each
+    /// list in increasing face order.
+    pub fn new(n_vertices: usize, faces: &[[u32; 3]], skip: impl Fn(usize) -> bool) -> Self {
+        let mut slots = vec![Slot::default(); n_vertices];
+        for (fi, f) in faces.iter().enumerate() {
+            if !skip(fi) {
+                for &v in f {
+                    slots[v as usize].cap += 1;
+                }
+            }
+        }
+        let mut start = 0u32;
+        for s in &mut slots {
+            s.start = start;
+            start += s.cap;
+        }
+        let mut pool = vec![0u32; start as usize];
+        for (fi, f) in faces.iter().enumerate() {
+            if !skip(fi) {
+                for &v in f {
+                    let s = &mut slots[v as usize];
+                    pool[(s.start + s.len) as usize] = fi as u32;
+                    s.len += 1;
+                }
+            }
+        }
+        Self { slots, pool }
+    }
+
+    /// The faces around `vi`.
+    #[inline]
+    pub fn faces_of(&self, vi: usize) -> &[u32] {
+        let s = self.slots[vi];
+        &self.pool[s.start as usize..(s.start + s.len) as usize]
+    }
+
+    /// Number of faces around `vi`.
+    #[inline]
+    pub fn degree(&self, vi: usize) -> usize {
+        self.slots[vi].len as usize
+    }
+
+    /// Removes face `fi` from `vi`'s list, keeping the order of the rest.
+    pub fn remove(&mut self, vi: usize, fi: u32) {
+        let s = self.slots[vi];
+        let list = &mut self.pool[s.start as usize..(s.start + s.len) as usize];
+        if let Some(k) = list.iter().position(|&f| f == fi) {
+            list.copy_within(k + 1.., k);
+            self.slots[vi].len -= 1;
+        }
+    }
+
+    /// Gives `kept` the faces of both lists except those `gone` names (`kept`'s first, then
+    /// `removed`'s) and empties `removed`'s list.
+    pub fn merge(&mut self, kept: usize, removed: usize, gone: impl Fn(u32) -> bool) {
+        let (sk, sr) = (self.slots[kept], self.slots[removed]);
+        let (k0, k1) = (sk.start as usize, (sk.start + sk.len) as usize);
+        let (r0, r1) = (sr.start as usize, (sr.start + sr.len) as usize);
+        let n_keep = self.pool[k0..k1].iter().filter(|&&f| !gone(f)).count();
+        let n_new = self.pool[r0..r1].iter().filter(|&&f| !gone(f)).count();
+        let total = n_keep + n_new;
+        if total <= sk.cap as usize {
+            let mut w = k0;
+            for i in k0..k1 {
+                let f = self.pool[i];
+                if !gone(f) {
+                    self.pool[w] = f;
+                    w += 1;
+                }
+            }
+            for i in r0..r1 {
+                let f = self.pool[i];
+                if !gone(f) {
+                    self.pool[w] = f;
+                    w += 1;
+                }
+            }
+            self.slots[kept].len = total as u32;
+        } else {
+            let start = self.pool.len();
+            // Room for the fan to grow by a few faces before it has to move again.
+            let cap = total + 4;
+            self.pool.reserve(cap);
+            for i in (k0..k1).chain(r0..r1) {
+                let f = self.pool[i];
+                if !gone(f) {
+                    self.pool.push(f);
+                }
+            }
+            self.pool.resize(start + cap, u32::MAX);
+            self.slots[kept] = Slot { start: start as u32, len: total as u32, cap: cap as u32 };
+        }
+        self.slots[removed].len = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merge_and_remove_keep_lists_exact() {
+        let faces = [[0, 1, 2], [0, 2, 3], [1, 4, 2], [2, 4, 5]];
+        let mut adj = Adjacency::new(6, &faces, |_| false);
+        assert_eq!(adj.faces_of(2), &[0, 1, 2, 3]);
+        adj.remove(2, 1);
+        assert_eq!(adj.faces_of(2), &[0, 2, 3]);
+        // Collapse 4 into 1, deleting face 2.
+        adj.merge(1, 4, |f| f == 2);
+        assert_eq!(adj.faces_of(1), &[0, 3]);
+        assert_eq!(adj.degree(4), 0);
+        adj.merge(0, 1, |f| f == 0);
+        assert_eq!(adj.faces_of(0), &[1, 3]);
+    }
+}

@@ -1,0 +1,573 @@
+//! The driver: [GH97]'s algorithm box.
+//!
+//! ```text
+//! set up: normalise, lock non-manifold vertices, vertex quadrics (faces + boundary penalties),
+//!         one candidate per edge in a heap
+//! loop    pop the cheapest candidate; skip it if outdated; refuse it if a guard fails;
+//!         else collapse, record, and re-queue the edges around the kept vertex
+//! until   the face target is reached or the heap is empty; refused edges get a new pass
+//!         while the last pass made progress
+//! ```
+//!
+//! Everything runs in a normalised frame: positions translated to the bounding box's centre,
+//! divided by its diagonal and rounded to a grid of `2^-40` diagonals. The rounding makes the
+//! frame exactly the same for a scaled copy of the mesh (scaling perturbs the last bits of the
+//! normalised coordinates, the grid absorbs that), so costs, ties and therefore every decision
+//! are identical at any scale. Positions written to the history and the coarse mesh are in
+//! the input's units: an untouched vertex keeps its input coordinates bit for bit.
+
+use cubist_mesh::geometry::Aabb;
+use cubist_mesh::math::{Vec3, add, cross, dot, normalized, scale, sub};
+use cubist_mesh::{Collapse, History, RemovedFace, TriMesh};
+
+use crate::adjacency::Adjacency;
+use crate::guards::{self, FaceCheck, Guard, Marks};
+use crate::quadric::Quadric;
+use crate::queue::{Candidate, Queue};
+use crate::{Error, Params, Rejections, Report, StopReason};
+
+/// Grid of the normalised frame, in bounding-box diagonals (see the module doc). `2^-40` is
+/// about 1e-12: far below any feature a scan resolves, far above the ~1e-16 perturbation a
+/// scaling leaves in normalised coordinates.
+const FRAME_GRID: f64 = 1.0 / (1u64 << 40) as f64;
+
+/// A pass re-queues every edge refused in the previous one; passes stop when one makes no
+/// collapse, or after this many (each costs one sweep over the edges, and past a few passes
+/// the few collapses gained are not worth another sweep).
+const MAX_PASSES: usize = 6;
+
+/// Progress is reported every this many collapses.
+const PROGRESS_EVERY: usize = 4096;
+
+/// The result of [`decimate`].
+#[derive(Debug, Clone)]
+pub struct Decimated {
+    /// The coarse mesh, numbered as [`History::coarse_vertices`] and
+    /// [`History::coarse_faces`]: `history.coarse_mesh(input) == coarse`.
+    pub coarse: TriMesh,
+    /// Every collapse, in order, in the input's numbering.
+    pub history: History,
+    /// What was achieved.
+    pub report: Report,
+}
+
+/// Where the merged vertex goes.
+#[derive(Debug, Clone, Copy)]
+enum Placement {
+    /// At endpoint `a` (the smaller index).
+    A,
+    /// At endpoint `b`.
+    B,
+    /// At the midpoint.
+    Mid,
+    /// At the quadric's minimiser (normalised frame).
+    Optimal(Vec3),
+}
+
+/// A planned collapse of edge `(a, b)`, `a < b`.
+#[derive(Debug, Clone, Copy)]
+struct Plan {
+    placement: Placement,
+    position: Vec3,
+    cost: f64,
+    quadric: Quadric,
+}
+
+/// The mesh being decimated, in full numbering, and everything the loop needs.
+struct State {
+    /// Normalised positions.
+    pos: Vec<Vec3>,
+    /// Positions in the input's units.
+    out: Vec<Vec3>,
+    faces: Vec<[u32; 3]>,
+    face_alive: Vec<bool>,
+    vertex_alive: Vec<bool>,
+    version: Vec<u32>,
+    quadrics: Vec<Quadric>,
+    boundary: Vec<bool>,
+    /// Boundary vertices pinned by `lock_boundary`.
+    pinned: Vec<bool>,
+    /// Vertices never collapsed (non-manifold surroundings).
+    locked: Vec<bool>,
+    adj: Adjacency,
+    marks: Marks,
+    optimal_placement: bool,
+    face_check: FaceCheck,
+    max_error2: f64,
+    diag: f64,
+    center: Vec3,
+    // Scratch, reused by every collapse.
+    neighbours: Vec<u32>,
+    fan: Vec<u32>,
+    removed_faces: Vec<RemovedFace>,
+    renamed: Vec<u32>,
+}
+
+/// Decimates `mesh` by quadric edge collapses until `params`' target, recording every
+/// collapse. `progress(done, planned)` is called every few thousand collapses with the
+/// collapses made and the number the face target needs (an estimate: two faces per collapse).
+///
+/// Non-manifold vertices, vertices on non-manifold edges and the corners of faces with a
+/// repeated vertex are locked (never collapsed), so any input is accepted; clean it first
+/// ([`cubist_mesh::clean()`]) to let those regions simplify too.
+///
+/// # Errors
+/// [`Error::NoTarget`] or [`Error::InvalidParameter`] for bad parameters,
+/// [`Error::TooManyFaces`] past `u32::MAX / 3` faces.
+pub fn decimate(
+    mesh: &TriMesh,
+    params: &Params,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Decimated, Error> {
+    params.validate()?;
+    let n_faces = mesh.n_faces();
+    if n_faces > (u32::MAX / 3) as usize {
+        return Err(Error::TooManyFaces { n_faces });
+    }
+    let target = params.target_face_count(n_faces);
+    let planned = n_faces.saturating_sub(target).div_ceil(2);
+    let mut state = State::new(mesh, params);
+    let locked_vertices = state.locked.iter().filter(|&&l| l).count();
+    let mut history = History::new(mesh.n_vertices(), n_faces);
+    let mut rejected = Rejections::default();
+    let mut faces_alive = n_faces;
+    let mut passes = 0;
+    let mut buffer = Vec::new();
+    let stop = loop {
+        passes += 1;
+        let mut queue = state.initial_queue(std::mem::take(&mut buffer));
+        let before = history.len();
+        while faces_alive > target {
+            let Some(c) = queue.pop() else { break };
+            if !state.is_current(&c) {
+                continue;
+            }
+            match state.evaluate(c.a(), c.b()) {
+                Ok((kept, removed, plan)) => {
+                    faces_alive -= state.collapse(kept, removed, &plan, &mut history);
+                    state.requeue_around(kept, &mut queue);
+                    if history.len() % PROGRESS_EVERY == 0 {
+                        progress(history.len(), planned);
+                    }
+                }
+                Err(g) => count(&mut rejected, g),
+            }
+        }
+        buffer = queue.into_vec();
+        if faces_alive <= target {
+            break StopReason::TargetReached;
+        }
+        if history.len() == before || passes == MAX_PASSES {
+            break StopReason::NoValidCollapse;
+        }
+    };
+    drop(buffer);
+    progress(history.len(), planned);
+    let coarse = state.coarse_mesh();
+    let report = Report {
+        input_faces: n_faces,
+        target_faces: target,
+        faces: coarse.n_faces(),
+        vertices: coarse.n_vertices(),
+        collapses: history.len(),
+        max_error_rel: history.max_error().sqrt(),
+        stop,
+        passes,
+        locked_vertices,
+        rejected,
+    };
+    debug_assert_eq!(report.faces, faces_alive);
+    Ok(Decimated { coarse, history, report })
+}
+
+fn count(r: &mut Rejections, g: Guard) {
+    match g {
+        Guard::Link => r.link += 1,
+        Guard::BoundaryBridge => r.boundary_bridge += 1,
+        Guard::Tetrahedron => r.tetrahedron += 1,
+        Guard::NormalFlip => r.normal_flip += 1,
+        Guard::Sliver => r.sliver += 1,
+        Guard::ErrorLimit => r.error_limit += 1,
+    }
+}
+
+/// Rounds a normalised coordinate to the frame grid.
+#[inline]
+fn to_grid(x: f64) -> f64 {
+    (x / FRAME_GRID).round() * FRAME_GRID
+}
+
+impl State {
+    fn new(mesh: &TriMesh, params: &Params) -> Self {
+        let n = mesh.n_vertices();
+        let faces = mesh.faces().to_vec();
+        let (center, diag) = match Aabb::of(mesh.positions()) {
+            Some(b) if b.diagonal() > 0.0 => (b.center(), b.diagonal()),
+            _ => ([0.0; 3], 1.0),
+        };
+        let pos: Vec<Vec3> =
+            mesh.positions().iter().map(|&p| scale(sub(p, center), 1.0 / diag).map(to_grid)).collect();
+
+        // Faces with a repeated corner have no edges to collapse; they are kept as they are and
+        // their corners locked.
+        let repeated = |f: &[u32; 3]| f[0] == f[1] || f[1] == f[2] || f[0] == f[2];
+        let mut locked = vec![false; n];
+        for f in &faces {
+            if repeated(f) {
+                for &v in f {
+                    locked[v as usize] = true;
+                }
+            }
+        }
+        let adj = Adjacency::new(n, &faces, |fi| repeated(&faces[fi]));
+
+        // Face quadrics: each face's plane weighted by its area [GH97, section 5 / 6.2].
+        let mut quadrics = vec![Quadric::default(); n];
+        let mut face_normals = vec![[0.0; 3]; faces.len()];
+        for (fi, f) in faces.iter().enumerate() {
+            if repeated(f) {
+                continue;
+            }
+            let [p0, p1, p2] = f.map(|v| pos[v as usize]);
+            let twice = cross(sub(p1, p0), sub(p2, p0));
+            let Some(nrm) = normalized(twice) else { continue };
+            face_normals[fi] = nrm;
+            let q = Quadric::plane(nrm, -dot(nrm, p0), 0.5 * dot(twice, twice).sqrt());
+            for &v in f {
+                quadrics[v as usize].add(&q);
+            }
+        }
+
+        // Per-vertex fan analysis: edge face counts (boundary, non-manifold) and whether the
+        // faces form one edge-connected fan. Boundary penalty quadrics go on each boundary edge
+        // once (from its smaller endpoint).
+        let mut boundary = vec![false; n];
+        let mut nbr: Vec<(u32, u32, u32)> = Vec::new(); // (neighbour, faces on the edge, first face)
+        let mut uf: Vec<u32> = Vec::new();
+        for v in 0..n {
+            let fan = adj.faces_of(v);
+            if fan.is_empty() {
+                continue;
+            }
+            nbr.clear();
+            uf.clear();
+            uf.extend(0..fan.len() as u32);
+            let mut unions = 0;
+            for (li, &fi) in fan.iter().enumerate() {
+                let f = faces[fi as usize];
+                for &u in &f {
+                    if u as usize == v {
+                        continue;
+                    }
+                    match nbr.iter_mut().find(|e| e.0 == u) {
+                        Some(e) => {
+                            e.1 += 1;
+                            if e.1 == 2 && union(&mut uf, e.2, li as u32) {
+                                unions += 1;
+                            }
+                        }
+                        None => nbr.push((u, 1, li as u32)),
+                    }
+                }
+            }
+            let non_manifold_edge = nbr.iter().any(|e| e.1 > 2);
+            let fans = fan.len() - unions;
+            if non_manifold_edge || fans != 1 {
+                locked[v] = true;
+            }
+            for &(u, count, li) in &nbr {
+                if count != 1 {
+                    continue;
+                }
+                boundary[v] = true;
+                if (u as usize) < v {
+                    continue;
+                }
+                let fi = fan[li as usize] as usize;
+                let (pv, pu) = (pos[v], pos[u as usize]);
+                let e = sub(pu, pv);
+                if let Some(m) = normalized(cross(e, face_normals[fi])) {
+                    let q = Quadric::plane(m, -dot(m, pv), params.boundary_weight * dot(e, e));
+                    quadrics[v].add(&q);
+                    quadrics[u as usize].add(&q);
+                }
+            }
+        }
+        let pinned = if params.lock_boundary { boundary.clone() } else { vec![false; n] };
+        let turn = params.max_normal_turn_deg.to_radians().cos();
+        Self {
+            out: mesh.positions().to_vec(),
+            pos,
+            face_alive: vec![true; faces.len()],
+            faces,
+            vertex_alive: vec![true; n],
+            version: vec![0; n],
+            quadrics,
+            boundary,
+            pinned,
+            locked,
+            adj,
+            marks: Marks::new(n),
+            optimal_placement: params.optimal_placement,
+            face_check: FaceCheck { cos_max_turn: turn, min_quality: params.min_quality },
+            max_error2: params.max_error_rel.map_or(f64::INFINITY, |e| e * e),
+            diag,
+            center,
+            neighbours: Vec::new(),
+            fan: Vec::new(),
+            removed_faces: Vec::new(),
+            renamed: Vec::new(),
+        }
+    }
+
+    /// One candidate per collapsible edge of the current mesh, from its smaller endpoint.
+    fn initial_queue(&mut self, mut buffer: Vec<Candidate>) -> Queue {
+        buffer.clear();
+        for v in 0..self.pos.len() as u32 {
+            if self.locked[v as usize] || !self.vertex_alive[v as usize] {
+                continue;
+            }
+            self.collect_neighbours(v);
+            for i in 0..self.neighbours.len() {
+                let u = self.neighbours[i];
+                if u > v {
+                    if let Some(c) = self.candidate(v, u) {
+                        buffer.push(c);
+                    }
+                }
+            }
+        }
+        Queue::from_vec(buffer)
+    }
+
+    /// The distinct neighbours of `v`, into `self.neighbours`, in fan order.
+    fn collect_neighbours(&mut self, v: u32) {
+        self.neighbours.clear();
+        self.marks.clear();
+        for &fi in self.adj.faces_of(v as usize) {
+            for &u in &self.faces[fi as usize] {
+                if u != v && self.marks.insert(u) {
+                    self.neighbours.push(u);
+                }
+            }
+        }
+    }
+
+    /// The queue entry for edge `(v, u)`, or `None` when it may never collapse.
+    #[inline]
+    fn candidate(&self, v: u32, u: u32) -> Option<Candidate> {
+        let (a, b) = if v < u { (v, u) } else { (u, v) };
+        if self.locked[a as usize] || self.locked[b as usize] {
+            return None;
+        }
+        let plan = self.plan(a, b)?;
+        let stamp = self.version[a as usize].wrapping_add(self.version[b as usize]);
+        Some(Candidate::new(plan.cost, a, b, stamp))
+    }
+
+    /// Whether a popped candidate still describes the current mesh.
+    #[inline]
+    fn is_current(&self, c: &Candidate) -> bool {
+        // Stamps only grow and a removed vertex's is bumped at its removal, so the sum matches
+        // only when neither endpoint changed or disappeared since the push.
+        self.version[c.a() as usize].wrapping_add(self.version[c.b() as usize]) == c.stamp()
+    }
+
+    /// Placement and cost of collapsing `(a, b)`, `a < b` [GH97, section 4]: the quadric's
+    /// minimiser when it is well conditioned, else the best of the endpoints and the midpoint;
+    /// a pinned endpoint's position when one is pinned; `None` when both are.
+    #[inline]
+    fn plan(&self, a: u32, b: u32) -> Option<Plan> {
+        let (ai, bi) = (a as usize, b as usize);
+        let q = self.quadrics[ai].sum(&self.quadrics[bi]);
+        let placement = match (self.pinned[ai], self.pinned[bi]) {
+            (true, true) => return None,
+            (true, false) => Placement::A,
+            (false, true) => Placement::B,
+            (false, false) => match self.optimal_placement.then(|| q.minimizer()).flatten() {
+                Some(p) => Placement::Optimal(p),
+                None => {
+                    let (pa, pb) = (self.pos[ai], self.pos[bi]);
+                    let mid = scale(add(pa, pb), 0.5);
+                    let (ca, cb, cm) = (q.eval(pa), q.eval(pb), q.eval(mid));
+                    // Ties go to the midpoint, then `a`: on a flat patch every choice costs 0
+                    // and the midpoint keeps the triangles best shaped.
+                    if cm <= ca && cm <= cb {
+                        Placement::Mid
+                    } else if ca <= cb {
+                        Placement::A
+                    } else {
+                        Placement::B
+                    }
+                }
+            },
+        };
+        let position = match placement {
+            Placement::A => self.pos[ai],
+            Placement::B => self.pos[bi],
+            Placement::Mid => scale(add(self.pos[ai], self.pos[bi]), 0.5),
+            Placement::Optimal(p) => p,
+        };
+        Some(Plan { placement, position, cost: q.eval(position), quadric: q })
+    }
+
+    /// Runs every guard on collapsing `(a, b)`; on success, which endpoint is kept, which
+    /// removed, and the plan.
+    fn evaluate(&mut self, a: u32, b: u32) -> Result<(u32, u32, Plan), Guard> {
+        let (ai, bi) = (a as usize, b as usize);
+        let n_shared = self
+            .adj
+            .faces_of(ai)
+            .iter()
+            .filter(|&&fi| self.faces[fi as usize].contains(&b))
+            .count();
+        if guards::is_boundary_bridge(n_shared, self.boundary[ai], self.boundary[bi]) {
+            return Err(Guard::BoundaryBridge);
+        }
+        let (deg_a, deg_b) = (self.adj.degree(ai), self.adj.degree(bi));
+        if guards::closes_tetrahedron(deg_a, deg_b, n_shared) {
+            return Err(Guard::Tetrahedron);
+        }
+        if !guards::link_condition(&self.adj, &self.faces, &mut self.marks, a, b, n_shared) {
+            return Err(Guard::Link);
+        }
+        let Some(plan) = self.plan(a, b) else { return Err(Guard::ErrorLimit) };
+        if plan.quadric.weight > 0.0 && plan.cost > self.max_error2 * plan.quadric.weight {
+            return Err(Guard::ErrorLimit);
+        }
+        // The faces that survive with a moved corner: those of `a` without `b` and of `b`
+        // without `a`.
+        for (v, other) in [(a, b), (b, a)] {
+            for &fi in self.adj.faces_of(v as usize) {
+                let f = self.faces[fi as usize];
+                if f.contains(&other) {
+                    continue;
+                }
+                let before = f.map(|c| self.pos[c as usize]);
+                let after = f.map(|c| if c == v { plan.position } else { self.pos[c as usize] });
+                self.face_check.check(before, after)?;
+            }
+        }
+        // Keep the endpoint with the larger fan (fewer corners to rename), a pinned one
+        // always; ties keep the smaller index.
+        let keep_a = match (self.pinned[ai], self.pinned[bi]) {
+            (true, _) => true,
+            (_, true) => false,
+            _ => deg_a >= deg_b,
+        };
+        Ok(if keep_a { (a, b, plan) } else { (b, a, plan) })
+    }
+
+    /// Collapses `removed` into `kept` at the plan's position, records it, and returns the
+    /// number of faces deleted.
+    fn collapse(&mut self, kept: u32, removed: u32, plan: &Plan, history: &mut History) -> usize {
+        let (ki, ri) = (kept as usize, removed as usize);
+        self.fan.clear();
+        self.fan.extend_from_slice(self.adj.faces_of(ri));
+        self.removed_faces.clear();
+        self.renamed.clear();
+        for &fi in &self.fan {
+            let f = &mut self.faces[fi as usize];
+            if f.contains(&kept) {
+                self.removed_faces.push(RemovedFace { face: fi, corners: *f });
+            } else if let Some(k) = f.iter().position(|&c| c == removed) {
+                f[k] = kept;
+                self.renamed.push(fi * 3 + k as u32);
+            }
+        }
+        for r in &self.removed_faces {
+            self.face_alive[r.face as usize] = false;
+            for &c in &r.corners {
+                if c != kept && c != removed {
+                    self.adj.remove(c as usize, r.face);
+                }
+            }
+        }
+        let face_alive = &self.face_alive;
+        self.adj.merge(ki, ri, |fi| !face_alive[fi as usize]);
+
+        let (a, b) = if kept < removed { (ki, ri) } else { (ri, ki) };
+        let new_out = match plan.placement {
+            Placement::A => self.out[a],
+            Placement::B => self.out[b],
+            Placement::Mid => scale(add(self.out[a], self.out[b]), 0.5),
+            Placement::Optimal(p) => add(scale(p, self.diag), self.center),
+        };
+        let error = if plan.quadric.weight > 0.0 { plan.cost / plan.quadric.weight } else { 0.0 };
+        let record = Collapse {
+            kept,
+            removed,
+            kept_before: self.out[ki],
+            removed_position: self.out[ri],
+            kept_after: new_out,
+            error,
+        };
+        history.push(record, &self.removed_faces, &self.renamed);
+        self.out[ki] = new_out;
+        self.pos[ki] = plan.position;
+        self.quadrics[ki] = plan.quadric;
+        self.boundary[ki] |= self.boundary[ri];
+        self.vertex_alive[ri] = false;
+        self.version[ki] += 1;
+        self.version[ri] += 1;
+        self.removed_faces.len()
+    }
+
+    /// Queues the edges around `v` afresh (their costs changed with `v`'s quadric and position).
+    fn requeue_around(&mut self, v: u32, queue: &mut Queue) {
+        self.collect_neighbours(v);
+        // Touch every neighbour's quadric and position first: the loads are independent, so
+        // their cache misses overlap instead of being paid one plan at a time (the quadric
+        // loads were half of the planning time on the million-face mesh).
+        let mut touch = 0.0;
+        for &u in &self.neighbours {
+            touch += self.quadrics[u as usize].m[0] + self.quadrics[u as usize].m[9] + self.pos[u as usize][0];
+        }
+        std::hint::black_box(touch);
+        for i in 0..self.neighbours.len() {
+            if let Some(c) = self.candidate(v, self.neighbours[i]) {
+                queue.push(c);
+            }
+        }
+    }
+
+    /// The surviving vertices and faces in increasing full index.
+    fn coarse_mesh(&self) -> TriMesh {
+        let mut index = vec![u32::MAX; self.out.len()];
+        let mut positions = Vec::new();
+        for (v, &alive) in self.vertex_alive.iter().enumerate() {
+            if alive {
+                index[v] = positions.len() as u32;
+                positions.push(self.out[v]);
+            }
+        }
+        let faces = self
+            .faces
+            .iter()
+            .zip(&self.face_alive)
+            .filter(|(_, a)| **a)
+            .map(|(f, _)| f.map(|c| index[c as usize]))
+            .collect();
+        // Surviving faces only name surviving vertices, and every position is finite (input
+        // positions, midpoints of them, or checked minimisers mapped back).
+        TriMesh::new(positions, faces).unwrap_or_else(|e| unreachable!("coarse mesh is valid: {e}"))
+    }
+}
+
+/// Union of two local fan faces; whether they were apart.
+fn union(parent: &mut [u32], a: u32, b: u32) -> bool {
+    let find = |p: &mut [u32], mut x: u32| {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    };
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    if ra == rb {
+        return false;
+    }
+    let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+    parent[hi as usize] = lo;
+    true
+}

@@ -1,0 +1,50 @@
+//! Quadric edge-collapse decimation [GH97] that records every collapse, the first stage of
+//! cubist's pipeline (`decimate -> stylize -> upsample`).
+//!
+//! [`decimate()`] collapses the cheapest edge by the Garland-Heckbert quadric error metric
+//! until a face count, a ratio or an error bound is reached, and returns the coarse mesh, its
+//! [`History`](cubist_mesh::History) (one self-contained record per collapse, which the
+//! upsampling stage undoes as vertex splits) and a [`Report`]. The coarse mesh is numbered as
+//! the history's coarse end, so `history.coarse_mesh(input) == coarse`.
+//!
+//! > [GH97] M. Garland and P. S. Heckbert, "Surface simplification using quadric error
+//! > metrics", SIGGRAPH 1997.
+//!
+//! # Tour
+//! * [`quadric`]: the 4x4 error quadric and the optimal placement.
+//! * `adjacency`: per-vertex face lists that grow in one pool as edges collapse.
+//! * `guards`: the checks that keep the result manifold and free of flips and slivers
+//!   (link condition, boundary bridges, tetrahedra, normal turn, face quality).
+//! * `queue`: the lazy-invalidation heap.
+//! * `decimate`: the driver; [`Params`], [`Report`], [`Error`].
+//!
+//! Decisions are made in a normalised, grid-rounded frame, so the result does not depend on
+//! the mesh's scale, and the loop is sequential with a total order on candidates, so the
+//! output and history are identical from run to run.
+//!
+//! ```
+//! use cubist_decimate::{decimate, Params};
+//! use cubist_mesh::{shapes, Topology};
+//!
+//! let mesh = shapes::icosphere(3); // 1280 faces
+//! let out = decimate(&mesh, &Params::to_faces(200), &mut |_, _| {})?;
+//! assert!(out.coarse.n_faces() <= 200);
+//! assert_eq!(Topology::new(&out.coarse).non_manifold_edges, 0);
+//! assert_eq!(out.history.coarse_mesh(&mesh)?, out.coarse);
+//! assert_eq!(out.history.full_mesh(&out.coarse)?, mesh);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod adjacency;
+mod decimate;
+mod error;
+mod guards;
+mod params;
+pub mod quadric;
+mod queue;
+mod report;
+
+pub use decimate::{Decimated, decimate};
+pub use error::Error;
+pub use params::Params;
+pub use report::{Rejections, Report, StopReason};

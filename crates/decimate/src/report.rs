@@ -1,0 +1,59 @@
+//! [`Report`]: what a decimation achieved and why it stopped.
+
+use serde::Serialize;
+
+/// Why the collapse loop ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The face count reached the target.
+    TargetReached,
+    /// Every remaining candidate was refused by a guard, the error limit or a lock.
+    NoValidCollapse,
+}
+
+/// Candidates refused, per guard (a candidate refused in several passes counts each time).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Rejections {
+    /// The link condition failed: the collapse would make the surface non-manifold.
+    pub link: usize,
+    /// An interior edge joins two boundary vertices: the collapse would pinch the surface into
+    /// a non-manifold vertex.
+    pub boundary_bridge: usize,
+    /// The collapse would close a tetrahedron (or erase a lone triangle) into a degenerate
+    /// double-sided sheet.
+    pub tetrahedron: usize,
+    /// A surviving face's normal would turn past `max_normal_turn_deg`.
+    pub normal_flip: usize,
+    /// A surviving face would become a sliver below `min_quality`.
+    pub sliver: usize,
+    /// The collapse's error exceeds `max_error_rel`.
+    pub error_limit: usize,
+}
+
+/// The outcome of [`crate::decimate()`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// Faces of the input.
+    pub input_faces: usize,
+    /// The face count aimed for (0 when only an error limit was given).
+    pub target_faces: usize,
+    /// Faces of the coarse mesh.
+    pub faces: usize,
+    /// Vertices of the coarse mesh.
+    pub vertices: usize,
+    /// Number of collapses (history records).
+    pub collapses: usize,
+    /// The largest collapse error, as a distance relative to the bounding-box diagonal (the
+    /// square root of the largest record's `error`).
+    pub max_error_rel: f64,
+    /// Why the loop ended.
+    pub stop: StopReason,
+    /// Sweeps over the queue (the first plus the re-queuings of refused edges).
+    pub passes: usize,
+    /// Vertices never collapsed because they are non-manifold, on a non-manifold edge or on a
+    /// face with a repeated corner.
+    pub locked_vertices: usize,
+    /// Refused candidates per guard.
+    pub rejected: Rejections,
+}

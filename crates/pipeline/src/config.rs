@@ -1,0 +1,302 @@
+//! [`Config`]: a [`Spec`] read from a file, with `--set` overrides applied and paths resolved
+//! against the config's directory; [`Config::problems`] checks every value at once.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::error::{Error, Problem};
+use crate::spec::Spec;
+
+/// A loaded configuration.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The configuration file as given.
+    pub path: PathBuf,
+    /// The directory relative paths are resolved against (the config file's).
+    pub base_dir: PathBuf,
+    /// The spec after overrides.
+    pub spec: Spec,
+}
+
+/// A parsed `--set key.path=value` assignment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// The assignment as written, for messages.
+    pub text: String,
+    /// The dotted key, split (`["stylize", "lambda"]`).
+    pub key: Vec<String>,
+    /// The value: TOML when it parses as a TOML value (`0.4`, `true`, `[1, 2]`, `"x"`),
+    /// otherwise the text as a string (so `--set output.path=out/a.ply` needs no quotes).
+    pub value: toml::Value,
+}
+
+impl Override {
+    /// Parses `key.path=value`.
+    ///
+    /// # Errors
+    /// A [`Problem`] for a missing `=` or an empty key segment.
+    pub fn parse(text: &str) -> Result<Self, Problem> {
+        let at = format!("--set {text}");
+        let Some((key, value)) = text.split_once('=') else {
+            return Err(Problem { at, message: "expected KEY=VALUE, e.g. stylize.lambda=0.4".into() });
+        };
+        let key: Vec<String> = key.trim().split('.').map(|s| s.trim().to_owned()).collect();
+        if key.iter().any(String::is_empty) {
+            return Err(Problem { at, message: "empty key segment".into() });
+        }
+        let value = parse_value(value.trim());
+        Ok(Self { text: text.to_owned(), key, value })
+    }
+
+    /// The dotted key.
+    pub fn dotted_key(&self) -> String {
+        self.key.join(".")
+    }
+}
+
+/// A string as a TOML value, falling back to a plain string.
+pub fn parse_value(text: &str) -> toml::Value {
+    match toml::from_str::<toml::Table>(&format!("v = {text}")) {
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(text.to_owned())),
+        Err(_) => toml::Value::String(text.to_owned()),
+    }
+}
+
+/// Sets `value` at the dotted `key` in `table`, creating tables on the way.
+///
+/// # Errors
+/// A message when a segment on the way is not a table.
+pub fn set_in(table: &mut toml::Table, key: &[String], value: toml::Value) -> Result<(), String> {
+    let Some((last, path)) = key.split_last() else {
+        return Err("empty key".into());
+    };
+    let mut t = table;
+    for (i, seg) in path.iter().enumerate() {
+        let entry = t.entry(seg.clone()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = match entry {
+            toml::Value::Table(inner) => inner,
+            _ => return Err(format!("{} is not a table", key[..=i].join("."))),
+        };
+    }
+    t.insert(last.clone(), value);
+    Ok(())
+}
+
+impl Config {
+    /// Reads and parses `path`, then applies `overrides` in order.
+    ///
+    /// # Errors
+    /// [`Error::ReadConfig`] when the file cannot be read; [`Error::Config`] listing the parse
+    /// error (with `file:line:column` and the section) or every failing override.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| Error::ReadConfig { path: path.to_path_buf(), source })?;
+        Self::from_text(&text, path, overrides)
+    }
+
+    /// As [`Config::load`] with the file's text given.
+    ///
+    /// # Errors
+    /// As [`Config::load`].
+    pub fn from_text(text: &str, path: &Path, overrides: &[String]) -> Result<Self, Error> {
+        let config_error = |problems| Error::Config { path: path.to_path_buf(), problems };
+        let name = path.display().to_string();
+        // Deserialising from the text (not from a `Table`) keeps spans, so an unknown key or a
+        // wrong type is reported at its line.
+        let spec: Spec = toml::from_str(text).map_err(|e| config_error(vec![parse_problem(&name, text, &e)]))?;
+        let mut problems = Vec::new();
+        let spec = if overrides.is_empty() {
+            spec
+        } else {
+            let mut table: toml::Table =
+                toml::from_str(text).map_err(|e| config_error(vec![parse_problem(&name, text, &e)]))?;
+            let mut last_good = spec;
+            for text in overrides {
+                let o = match Override::parse(text) {
+                    Ok(o) => o,
+                    Err(p) => {
+                        problems.push(p);
+                        continue;
+                    }
+                };
+                let mut candidate = table.clone();
+                if let Err(message) = set_in(&mut candidate, &o.key, o.value.clone()) {
+                    problems.push(Problem { at: format!("--set {}", o.text), message });
+                    continue;
+                }
+                // Each override is checked on its own so that its error names it; a failing
+                // one is left out and the others still apply (all problems are reported).
+                match Spec::deserialize(toml::Value::Table(candidate.clone())) {
+                    Ok(s) => {
+                        table = candidate;
+                        last_good = s;
+                    }
+                    Err(e) => problems.push(Problem {
+                        at: format!("--set {}", o.text),
+                        message: format!("{} (for key {})", e.message().trim(), o.dotted_key()),
+                    }),
+                }
+            }
+            last_good
+        };
+        if !problems.is_empty() {
+            return Err(config_error(problems));
+        }
+        let base_dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        Ok(Self { path: path.to_path_buf(), base_dir, spec })
+    }
+
+    /// Resolves a path of the config against its directory.
+    pub fn resolve(&self, p: &Path) -> PathBuf {
+        if p.is_absolute() { p.to_path_buf() } else { self.base_dir.join(p) }
+    }
+
+    /// The input mesh.
+    pub fn input_path(&self) -> PathBuf {
+        self.resolve(&self.spec.input.path)
+    }
+
+    /// The output mesh: `[output] path`, or `out/<input stem>-cubic.ply`.
+    pub fn output_path(&self) -> PathBuf {
+        match &self.spec.output.path {
+            Some(p) => self.resolve(p),
+            None => {
+                let stem = self.spec.input.path.file_stem().map_or_else(
+                    || "output".to_owned(),
+                    |s| s.to_string_lossy().into_owned(),
+                );
+                self.base_dir.join("out").join(format!("{stem}-cubic.ply"))
+            }
+        }
+    }
+
+    /// The cache directory: `[cache] dir`, or `.cubist-cache` beside the config.
+    pub fn cache_dir(&self) -> PathBuf {
+        match &self.spec.cache.dir {
+            Some(d) => self.resolve(d),
+            None => self.base_dir.join(".cubist-cache"),
+        }
+    }
+
+    /// The JSON report path from `[report] path`, if any.
+    pub fn report_path(&self) -> Option<PathBuf> {
+        self.spec.report.path.as_deref().map(|p| self.resolve(p))
+    }
+
+    /// Every problem with the values that can be seen without reading the input, each
+    /// naming its field. The input's existence is checked too (a metadata call, not work).
+    pub fn problems(&self) -> Vec<Problem> {
+        crate::validate::static_problems(self)
+    }
+}
+
+/// A TOML error as `file:line:column: message (in [section])`.
+fn parse_problem(name: &str, text: &str, e: &toml::de::Error) -> Problem {
+    let message = e.message().trim().to_owned();
+    match e.span() {
+        Some(span) => {
+            let (line, col) = line_col(text, span.start);
+            let section = section_at(text, span.start);
+            let message = match section {
+                Some(s) if !message.contains(&format!("[{s}]")) => format!("{message} (in [{s}])"),
+                _ => message,
+            };
+            Problem { at: format!("{name}:{line}:{col}"), message }
+        }
+        None => Problem { at: name.to_owned(), message },
+    }
+}
+
+/// 1-based line and column (in characters) of a byte offset.
+pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..floor_char_boundary(text, offset)];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+fn floor_char_boundary(text: &str, mut i: usize) -> usize {
+    while i > 0 && !text.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+/// The `[table]` header in force at a byte offset, if any.
+fn section_at(text: &str, offset: usize) -> Option<String> {
+    let before = &text[..floor_char_boundary(text, offset.min(text.len()))];
+    before.lines().rev().find_map(|l| {
+        let l = l.trim();
+        (l.starts_with('[') && l.ends_with(']'))
+            .then(|| l.trim_start_matches('[').trim_end_matches(']').trim().to_owned())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The smallest useful config, verbatim from issue 6.
+    const MINIMAL: &str = "[input]\npath = \"scan.ply\"\n[output]\npath = \"out/scan-cubic.ply\"\n[decimate]\ntarget_faces = 20000\n[stylize]\nlambda = 0.2\n";
+
+    fn load(text: &str, overrides: &[&str]) -> Result<Config, Error> {
+        let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        Config::from_text(text, Path::new("dir/job.toml"), &o)
+    }
+
+    fn problems(e: Error) -> Vec<Problem> {
+        match e {
+            Error::Config { problems, .. } => problems,
+            other => panic!("not a config error: {other}"),
+        }
+    }
+
+    #[test]
+    fn minimal_config_and_defaults() {
+        let c = load(MINIMAL, &[]).unwrap();
+        assert_eq!(c.input_path(), Path::new("dir/scan.ply"));
+        assert_eq!(c.output_path(), Path::new("dir/out/scan-cubic.ply"));
+        assert_eq!(c.cache_dir(), Path::new("dir/.cubist-cache"));
+        assert_eq!(c.spec.decimate.target_faces, Some(20000));
+        let c = load("[input]\npath = \"/abs/scan.obj\"\n", &[]).unwrap();
+        assert_eq!(c.output_path(), Path::new("dir/out/scan-cubic.ply"));
+        assert_eq!(c.input_path(), Path::new("/abs/scan.obj"));
+    }
+
+    #[test]
+    fn unknown_key_names_key_line_and_section() {
+        let text = "[input]\npath = \"a.ply\"\n\n[decimate]\ntarget_faces = 10\ntarget_facez = 3\n";
+        let p = problems(load(text, &[]).unwrap_err());
+        assert_eq!(p.len(), 1);
+        assert_eq!(p[0].at, "dir/job.toml:6:1");
+        assert!(p[0].message.contains("unknown field `target_facez`"), "{}", p[0].message);
+        assert!(p[0].message.contains("[decimate]"), "{}", p[0].message);
+    }
+
+    #[test]
+    fn overrides_are_type_checked_and_all_reported() {
+        let c = load(MINIMAL, &["decimate.target_faces=500", "output.path=o/x.obj", "stylize.lambda=0.4"]).unwrap();
+        assert_eq!(c.spec.decimate.target_faces, Some(500));
+        assert_eq!(c.spec.stylize.lambda, 0.4);
+        assert_eq!(c.output_path(), Path::new("dir/o/x.obj"));
+        let p = problems(
+            load(MINIMAL, &["stylize.lambda=abc", "stylize.lamda=1", "noequals", "stylize.lambda=0.4"])
+                .unwrap_err(),
+        );
+        assert_eq!(p.len(), 3, "{p:?}");
+        assert!(p[0].at.contains("stylize.lambda=abc") && p[0].message.contains("invalid type"), "{p:?}");
+        assert!(p[1].message.contains("unknown field `lamda`"), "{p:?}");
+        assert!(p[2].message.contains("KEY=VALUE"), "{p:?}");
+    }
+
+    #[test]
+    fn line_and_column() {
+        assert_eq!(line_col("ab\ncd\n", 4), (2, 2));
+        assert_eq!(line_col("ab", 0), (1, 1));
+    }
+}

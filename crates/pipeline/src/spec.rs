@@ -1,0 +1,204 @@
+//! [`Spec`]: the TOML pipeline description, section by section, with every default.
+//!
+//! Every struct rejects unknown keys (`deny_unknown_fields`), so a misspelt key is an error
+//! naming the key and its line, never a silently ignored setting. `configs/reference.toml`
+//! lists every field with its default; a test keeps the two in step.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+/// A whole pipeline: where the scan comes from, where the result goes, and each stage's
+/// parameters. Only `[input] path` is required.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Spec {
+    /// The scan to process.
+    pub input: InputSpec,
+    /// Where the result goes.
+    #[serde(default)]
+    pub output: OutputSpec,
+    /// Where stage outputs are cached.
+    #[serde(default)]
+    pub cache: CacheSpec,
+    /// Cleaning (welding, degenerate and duplicate faces, unreferenced vertices).
+    #[serde(default)]
+    pub clean: CleanSpec,
+    /// Decimation: the parameters of `cubist_decimate`, as its own [`cubist_decimate::Params`].
+    /// When no target is given the pipeline aims for [`DEFAULT_TARGET_FACES`].
+    #[serde(default)]
+    pub decimate: cubist_decimate::Params,
+    /// Cubic stylization of the coarse mesh: the parameters of `cubist_stylize`, as its own
+    /// [`cubist_stylize::Params`] (`lambda`, tolerances, axis weights, regions, handles...).
+    #[serde(default)]
+    pub stylize: cubist_stylize::Params,
+    /// Upsampling of the stylized coarse mesh back to the full scan.
+    #[serde(default)]
+    pub upsample: UpsampleSpec,
+    /// The run report.
+    #[serde(default)]
+    pub report: ReportSpec,
+}
+
+/// The face count decimation aims for when the config sets none of `target_faces`,
+/// `target_ratio`, `max_error_rel`: 20,000 faces is where cubic stylization of a scan stays
+/// interactive (the numbers in issue 6) while keeping the shape's large features.
+pub const DEFAULT_TARGET_FACES: usize = 20_000;
+
+/// `[input]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputSpec {
+    /// The mesh file (`.obj`, `.ply`, `.stl`), relative to the config's directory. Required.
+    pub path: PathBuf,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSpec {
+    /// The result file, relative to the config's directory; its extension picks the format.
+    /// Default: `out/<input stem>-cubic.ply`. Missing directories are created.
+    pub path: Option<PathBuf>,
+    /// `"binary"` (default: little-endian PLY, binary STL) or `"ascii"`. OBJ is always text.
+    pub encoding: Encoding,
+}
+
+/// How an output file is encoded.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Encoding {
+    /// Binary (little-endian PLY, binary STL).
+    #[default]
+    Binary,
+    /// Text.
+    Ascii,
+}
+
+/// `[cache]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CacheSpec {
+    /// The cache directory, relative to the config's directory. Default: `.cubist-cache`
+    /// beside the config.
+    pub dir: Option<PathBuf>,
+    /// Read and write the cache. Default `true`; `false` recomputes every stage and stores
+    /// nothing.
+    pub enabled: bool,
+}
+
+impl Default for CacheSpec {
+    fn default() -> Self {
+        Self { dir: None, enabled: true }
+    }
+}
+
+/// `[clean]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CleanSpec {
+    /// Vertex welding: `"off"` (default: a scan's vertices are already shared), `"exact"`
+    /// (bit-identical positions, for STL soups) or `"relative"` (closer than
+    /// `weld_tolerance`).
+    pub weld: WeldMode,
+    /// With `weld = "relative"`: the distance below which vertices merge, as a fraction of
+    /// the bounding-box diagonal, in `[0, 0.1]`. Default `1e-6` (far below any scan's
+    /// sampling, far above `f64` rounding).
+    pub weld_tolerance: f64,
+}
+
+impl Default for CleanSpec {
+    fn default() -> Self {
+        Self { weld: WeldMode::Off, weld_tolerance: 1e-6 }
+    }
+}
+
+/// Welding mode of [`CleanSpec`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WeldMode {
+    /// No welding.
+    #[default]
+    Off,
+    /// Merge bit-identical positions.
+    Exact,
+    /// Merge positions within `weld_tolerance` of the diagonal.
+    Relative,
+}
+
+impl CleanSpec {
+    /// The mesh crate's parameters.
+    pub fn params(&self) -> cubist_mesh::CleanParams {
+        let weld = match self.weld {
+            WeldMode::Off => cubist_mesh::Weld::Off,
+            WeldMode::Exact => cubist_mesh::Weld::Exact,
+            WeldMode::Relative => cubist_mesh::Weld::Relative(self.weld_tolerance),
+        };
+        cubist_mesh::CleanParams { weld }
+    }
+}
+
+/// `[upsample]`: the options of `cubist_upsample`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct UpsampleSpec {
+    /// Relative conditioning threshold `tau` of each split's affine fit, in `[0, 1]`; default
+    /// `1e-3` (see `cubist_upsample::Params::regularization`).
+    pub regularization: f64,
+    /// `"kept"` (default: a vertex keeps the map its split gave it, which keeps creases sharp)
+    /// or `"refit"` (the optional refinement: neighbours refit after each split, smoother and
+    /// about eight times the fits).
+    pub transform: Transform,
+    /// Full-resolution refinement: this many stylization iterations on the full mesh,
+    /// warm-started from the upsampled positions, with the `[stylize]` parameters. `0`
+    /// (default) turns it off: on a million-face scan each iteration costs about as much as
+    /// the whole coarse stylization, and factoring the full Laplacian dominates the run.
+    pub refine_iterations: usize,
+}
+
+impl Default for UpsampleSpec {
+    fn default() -> Self {
+        let p = cubist_upsample::Params::default();
+        Self {
+            refine_iterations: 0,
+            regularization: p.regularization,
+            transform: match p.transform {
+                cubist_upsample::TransformUpdate::Kept => Transform::Kept,
+                cubist_upsample::TransformUpdate::Refit => Transform::Refit,
+            },
+        }
+    }
+}
+
+/// Transform update rule of [`UpsampleSpec`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Transform {
+    /// `cubist_upsample::TransformUpdate::Kept`.
+    #[default]
+    Kept,
+    /// `cubist_upsample::TransformUpdate::Refit`.
+    Refit,
+}
+
+impl UpsampleSpec {
+    /// The upsampler's parameters.
+    pub fn params(&self) -> cubist_upsample::Params {
+        cubist_upsample::Params {
+            regularization: self.regularization,
+            transform: match self.transform {
+                Transform::Kept => cubist_upsample::TransformUpdate::Kept,
+                Transform::Refit => cubist_upsample::TransformUpdate::Refit,
+            },
+        }
+    }
+}
+
+/// `[report]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReportSpec {
+    /// Write the JSON run report here (relative to the config's directory); default none.
+    /// `cubist run --report FILE` takes precedence.
+    pub path: Option<PathBuf>,
+}

@@ -1,0 +1,98 @@
+//! [`Stage`]: the steps of the pipeline, their order, what each reads, and the version of
+//! each one's cached format.
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+/// One step of the pipeline. The order of the variants is the run order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// Read the input file.
+    Load,
+    /// Weld, drop degenerate and duplicate faces and unreferenced vertices.
+    Clean,
+    /// Quadric decimation with a collapse history.
+    Decimate,
+    /// Cubic stylization of the coarse mesh.
+    Stylize,
+    /// Affine progressive-mesh upsampling back to the full mesh (and the optional
+    /// full-resolution refinement).
+    Upsample,
+    /// Write the result file (never cached: its output is the file).
+    Write,
+}
+
+impl Stage {
+    /// Every stage, in run order.
+    pub const ALL: [Stage; 6] =
+        [Stage::Load, Stage::Clean, Stage::Decimate, Stage::Stylize, Stage::Upsample, Stage::Write];
+
+    /// The stage's name as used in configs, flags and cache paths.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Load => "load",
+            Stage::Clean => "clean",
+            Stage::Decimate => "decimate",
+            Stage::Stylize => "stylize",
+            Stage::Upsample => "upsample",
+            Stage::Write => "write",
+        }
+    }
+
+    /// Position in [`Stage::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The stages whose outputs this one reads.
+    pub fn deps(self) -> &'static [Stage] {
+        match self {
+            Stage::Load => &[],
+            Stage::Clean => &[Stage::Load],
+            Stage::Decimate => &[Stage::Clean],
+            Stage::Stylize => &[Stage::Decimate],
+            // The history, the coarse rest mesh and the stylized coarse positions.
+            Stage::Upsample => &[Stage::Decimate, Stage::Stylize],
+            Stage::Write => &[Stage::Upsample],
+        }
+    }
+
+    /// Whether the stage's output goes to the cache.
+    pub fn is_cached(self) -> bool {
+        self != Stage::Write
+    }
+
+    /// Version of the stage's cached payload *and* of its algorithm's output: bump it when
+    /// the payload layout changes or when the stage's crate changes what it computes for the
+    /// same parameters, so old entries are never read as new results.
+    pub fn format_version(self) -> u32 {
+        match self {
+            Stage::Load => 1,
+            Stage::Clean => 1,
+            Stage::Decimate => 1,
+            Stage::Stylize => 1,
+            Stage::Upsample => 1,
+            Stage::Write => 1,
+        }
+    }
+}
+
+impl fmt::Display for Stage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Stage {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        Stage::ALL.into_iter().find(|st| st.name() == s).ok_or_else(|| {
+            let names: Vec<_> = Stage::ALL.iter().map(|s| s.name()).collect();
+            format!("unknown stage '{s}' (expected one of {})", names.join(", "))
+        })
+    }
+}

@@ -1,0 +1,320 @@
+//! What each stage computes, its canonical parameters, and how its output is cached.
+
+use std::path::Path;
+
+use cubist_mesh::{History, TriMesh};
+
+use crate::codec::{Reader, Writer};
+use crate::report::Counts;
+use crate::spec::{DEFAULT_TARGET_FACES, Spec};
+use crate::{Error, Stage};
+
+/// A stage's output, held in memory during a run.
+#[derive(Debug, Clone)]
+pub enum Artifact {
+    /// The mesh as read.
+    Loaded(TriMesh),
+    /// The cleaned mesh and the cleaning report.
+    Cleaned {
+        /// The mesh.
+        mesh: TriMesh,
+        /// `cubist_mesh::CleanReport` as JSON.
+        report: serde_json::Value,
+    },
+    /// The decimated mesh, its history and the decimation report.
+    Decimated {
+        /// The coarse mesh.
+        coarse: TriMesh,
+        /// The collapse history.
+        history: History,
+        /// `cubist_decimate::Report` as JSON.
+        report: serde_json::Value,
+    },
+    /// The stylized coarse positions and the stylization report.
+    Stylized {
+        /// Positions of the coarse mesh's vertices.
+        positions: Vec<[f64; 3]>,
+        /// `cubist_stylize::Report` as JSON.
+        report: serde_json::Value,
+    },
+    /// The full-resolution result.
+    Upsampled {
+        /// The full mesh with upsampled (and optionally refined) positions.
+        mesh: TriMesh,
+        /// Upsampling (and refinement) counts as JSON.
+        report: serde_json::Value,
+    },
+    /// The file was written.
+    Written {
+        /// Faces written.
+        faces: usize,
+        /// Vertices written.
+        vertices: usize,
+    },
+}
+
+/// The decimation parameters a spec stands for: its `[decimate]` table, with
+/// [`DEFAULT_TARGET_FACES`] when it sets no target.
+pub fn decimate_params(spec: &Spec) -> cubist_decimate::Params {
+    let mut p = spec.decimate.clone();
+    if p.target_faces.is_none() && p.target_ratio.is_none() && p.max_error_rel.is_none() {
+        p.target_faces = Some(DEFAULT_TARGET_FACES);
+    }
+    p
+}
+
+/// The canonical parameter bytes of a stage (see [`crate::key`]). Only what changes the
+/// stage's output is included: paths are not (the input enters keys by its content hash).
+pub fn params_bytes(stage: Stage, spec: &Spec) -> Vec<u8> {
+    match stage {
+        Stage::Load => Vec::new(),
+        Stage::Clean => crate::key::canonical_bytes(&spec.clean),
+        Stage::Decimate => crate::key::canonical_bytes(&decimate_params(spec)),
+        // `cubist_stylize::Params` is only `Deserialize`. Its `Debug` text is canonical enough:
+        // derived field by field in declaration order, with every default filled in, and a
+        // float's `Debug` is its shortest round-trip decimal, so two floats with different bits
+        // print differently (as `to_bits` would distinguish them).
+        Stage::Stylize => format!("{:?}", spec.stylize).into_bytes(),
+        Stage::Upsample => {
+            let mut b = crate::key::canonical_bytes(&spec.upsample);
+            if spec.upsample.refine_iterations > 0 {
+                // The refinement runs the stylizer with the `[stylize]` parameters.
+                b.extend_from_slice(format!("{:?}", spec.stylize).as_bytes());
+            }
+            b
+        }
+        Stage::Write => crate::key::canonical_bytes(&spec.output.encoding),
+    }
+}
+
+/// Encodes a cacheable artifact.
+pub fn encode(a: &Artifact, counts: &Counts) -> Vec<u8> {
+    let mut w = Writer::default();
+    w.json(counts);
+    match a {
+        Artifact::Loaded(m) => w.mesh(m),
+        Artifact::Cleaned { mesh, report } => {
+            w.mesh(mesh);
+            w.json(report);
+        }
+        Artifact::Decimated { coarse, history, report } => {
+            w.mesh(coarse);
+            let mut h = Vec::new();
+            // Writing into a Vec cannot fail.
+            let _ = history.write_to(&mut h);
+            w.bytes(&h);
+            w.json(report);
+        }
+        Artifact::Stylized { positions, report } => {
+            w.positions(positions);
+            w.json(report);
+        }
+        Artifact::Upsampled { mesh, report } => {
+            w.mesh(mesh);
+            w.json(report);
+        }
+        Artifact::Written { .. } => {}
+    }
+    w.buf
+}
+
+/// Decodes `stage`'s payload.
+///
+/// # Errors
+/// What is inconsistent, as text (the caller treats it as a corrupt entry).
+pub fn decode(stage: Stage, payload: &[u8]) -> Result<(Artifact, Counts), String> {
+    let mut r = Reader::new(payload);
+    let counts: Counts = serde_json::from_value(r.json()?).map_err(|e| format!("invalid counts: {e}"))?;
+    let a = match stage {
+        Stage::Load => Artifact::Loaded(r.mesh()?),
+        Stage::Clean => Artifact::Cleaned { mesh: r.mesh()?, report: r.json()? },
+        Stage::Decimate => {
+            let coarse = r.mesh()?;
+            let history = History::from_bytes(r.bytes()?).map_err(|e| e.to_string())?;
+            if history.n_coarse_faces() != coarse.n_faces() || history.n_coarse_vertices() != coarse.n_vertices() {
+                return Err("history and coarse mesh disagree".into());
+            }
+            Artifact::Decimated { coarse, history, report: r.json()? }
+        }
+        Stage::Stylize => Artifact::Stylized { positions: r.positions()?, report: r.json()? },
+        Stage::Upsample => Artifact::Upsampled { mesh: r.mesh()?, report: r.json()? },
+        Stage::Write => return Err("the write stage is not cached".into()),
+    };
+    r.finish()?;
+    Ok((a, counts))
+}
+
+/// The counts of a stage's output, given its inputs.
+pub fn counts(a: &Artifact, faces_in: Option<usize>) -> Counts {
+    let mut c = Counts { faces_in, ..Counts::default() };
+    match a {
+        Artifact::Loaded(m) => {
+            c.faces_out = Some(m.n_faces());
+            c.vertices_out = Some(m.n_vertices());
+        }
+        Artifact::Cleaned { mesh, .. } => {
+            c.faces_out = Some(mesh.n_faces());
+            c.vertices_out = Some(mesh.n_vertices());
+        }
+        Artifact::Decimated { coarse, history, .. } => {
+            c.faces_out = Some(coarse.n_faces());
+            c.vertices_out = Some(coarse.n_vertices());
+            c.iterations = Some(history.len());
+        }
+        Artifact::Stylized { positions, report } => {
+            c.faces_out = faces_in;
+            c.vertices_out = Some(positions.len());
+            c.iterations = report["iterations"].as_u64().map(|n| n as usize);
+            c.energy = report["energy"].as_f64();
+        }
+        Artifact::Upsampled { mesh, report } => {
+            c.faces_out = Some(mesh.n_faces());
+            c.vertices_out = Some(mesh.n_vertices());
+            c.iterations = report["splits"].as_u64().map(|n| n as usize);
+            c.energy = report["refine"]["energy"].as_f64();
+        }
+        Artifact::Written { faces, vertices } => {
+            c.faces_out = Some(*faces);
+            c.vertices_out = Some(*vertices);
+        }
+    }
+    c
+}
+
+/// Faces of an artifact's mesh, where it has one.
+pub fn faces_of(a: &Artifact) -> Option<usize> {
+    match a {
+        Artifact::Loaded(m) | Artifact::Cleaned { mesh: m, .. } => Some(m.n_faces()),
+        Artifact::Decimated { coarse, .. } => Some(coarse.n_faces()),
+        Artifact::Stylized { .. } => None,
+        Artifact::Upsampled { mesh, .. } => Some(mesh.n_faces()),
+        Artifact::Written { faces, .. } => Some(*faces),
+    }
+}
+
+/// The stage's detail report (JSON), for the run report.
+pub fn detail(a: &Artifact) -> serde_json::Value {
+    match a {
+        Artifact::Cleaned { report, .. }
+        | Artifact::Decimated { report, .. }
+        | Artifact::Stylized { report, .. }
+        | Artifact::Upsampled { report, .. } => report.clone(),
+        _ => serde_json::Value::Null,
+    }
+}
+
+/// Reads and parses the input (the load stage).
+///
+/// # Errors
+/// The reader's error, naming the file and place.
+pub fn load(path: &Path) -> Result<Artifact, Error> {
+    Ok(Artifact::Loaded(cubist_io::read_mesh(path)?))
+}
+
+/// The clean stage.
+pub fn clean(spec: &Spec, loaded: &Artifact) -> Result<Artifact, Error> {
+    let Artifact::Loaded(mesh) = loaded else { return Err(wrong(Stage::Clean)) };
+    let c = cubist_mesh::clean(mesh, &spec.clean.params());
+    Ok(Artifact::Cleaned { mesh: c.mesh, report: to_json(&c.report) })
+}
+
+/// The decimate stage.
+pub fn decimate(spec: &Spec, cleaned: &Artifact, progress: &mut dyn FnMut(usize, usize)) -> Result<Artifact, Error> {
+    let Artifact::Cleaned { mesh, .. } = cleaned else { return Err(wrong(Stage::Decimate)) };
+    let d = cubist_decimate::decimate(mesh, &decimate_params(spec), progress)
+        .map_err(|e| Error::Stage { stage: Stage::Decimate, message: e.to_string() })?;
+    Ok(Artifact::Decimated { coarse: d.coarse, history: d.history, report: to_json(&d.report) })
+}
+
+/// The stylize stage, on the coarse mesh.
+pub fn stylize(
+    spec: &Spec,
+    decimated: &Artifact,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Artifact, Error> {
+    let Artifact::Decimated { coarse, .. } = decimated else { return Err(wrong(Stage::Stylize)) };
+    let err = |e: cubist_stylize::Error| Error::Stage { stage: Stage::Stylize, message: e.to_string() };
+    let max = spec.stylize.max_iterations;
+    let s = cubist_stylize::Stylizer::new(coarse, &spec.stylize).map_err(err)?;
+    let out = s
+        .run(None, &mut |info| {
+            progress(info.iteration, max);
+            std::ops::ControlFlow::Continue(())
+        })
+        .map_err(err)?;
+    Ok(Artifact::Stylized { positions: out.positions, report: to_json(&out.report) })
+}
+
+/// The upsample stage, with the optional full-resolution refinement.
+pub fn upsample(
+    spec: &Spec,
+    decimated: &Artifact,
+    stylized: &Artifact,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Artifact, Error> {
+    let (Artifact::Decimated { coarse, history, .. }, Artifact::Stylized { positions, .. }) = (decimated, stylized)
+    else {
+        return Err(wrong(Stage::Upsample));
+    };
+    let err = |e: String| Error::Stage { stage: Stage::Upsample, message: e };
+    let up = cubist_upsample::upsample(history, coarse, positions, &spec.upsample.params(), progress)
+        .map_err(|e| err(e.to_string()))?;
+    let r = &up.report;
+    let mut report = serde_json::json!({
+        "splits": r.n_splits,
+        "fits": r.n_fits,
+        "regularized": r.n_regularized,
+        "degenerate": r.n_degenerate,
+        "working_bytes": r.working_bytes,
+    });
+    let mut mesh = up.into_mesh().map_err(|e| err(e.to_string()))?;
+    let n = spec.upsample.refine_iterations;
+    if n > 0 {
+        let rest = history.full_mesh(coarse).map_err(|e| err(e.to_string()))?;
+        let params = cubist_stylize::Params { max_iterations: n, ..spec.stylize.clone() };
+        let s = cubist_stylize::Stylizer::new(&rest, &params).map_err(|e| err(format!("refinement: {e}")))?;
+        let out = s
+            .run(Some(mesh.positions()), &mut |_| std::ops::ControlFlow::Continue(()))
+            .map_err(|e| err(format!("refinement: {e}")))?;
+        report["refine"] = to_json(&out.report);
+        mesh = mesh.with_positions(out.positions).map_err(|e| err(e.to_string()))?;
+    }
+    Ok(Artifact::Upsampled { mesh, report })
+}
+
+/// The mesh the write stage writes, from the last computing stage's artifact.
+pub fn result_mesh(last: &Artifact) -> Result<&TriMesh, Error> {
+    match last {
+        Artifact::Upsampled { mesh, .. } => Ok(mesh),
+        _ => Err(wrong(Stage::Write)),
+    }
+}
+
+/// The write stage: creates missing directories and writes atomically.
+pub fn write(spec: &Spec, path: &Path, mesh: &TriMesh) -> Result<Artifact, Error> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+            path: dir.to_path_buf(),
+            action: "create the output directory",
+            source,
+        })?;
+    }
+    let opts = match spec.output.encoding {
+        crate::spec::Encoding::Binary => cubist_io::WriteOptions::default(),
+        crate::spec::Encoding::Ascii => cubist_io::WriteOptions {
+            ply_encoding: cubist_io::PlyEncoding::Ascii,
+            stl_encoding: cubist_io::StlEncoding::Ascii,
+        },
+    };
+    cubist_io::write_mesh(path, mesh, &opts)?;
+    Ok(Artifact::Written { faces: mesh.n_faces(), vertices: mesh.n_vertices() })
+}
+
+fn wrong(stage: Stage) -> Error {
+    // The executor hands each stage its dependencies' artifacts; a mismatch is a bug.
+    Error::Stage { stage, message: "internal error: unexpected input artifact".into() }
+}
+
+fn to_json<T: serde::Serialize>(v: &T) -> serde_json::Value {
+    serde_json::to_value(v).unwrap_or(serde_json::Value::Null)
+}

@@ -1,0 +1,116 @@
+//! Checks of every value before any work starts, gathered rather than stopping at the first,
+//! each naming its field. Ranges are the ones documented on each stage crate's `Params`.
+
+use crate::config::Config;
+use crate::error::Problem;
+
+/// What is known about the input without running the pipeline (from the cache or a parse).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct InputInfo {
+    /// Vertices of the input file.
+    pub n_vertices: usize,
+    /// Faces of the input file.
+    pub n_faces: usize,
+}
+
+fn range(problems: &mut Vec<Problem>, field: &str, value: f64, ok: bool, expected: &str) {
+    if !ok {
+        problems.push(Problem::field(field, format!("{value} is out of range (expected {expected})")));
+    }
+}
+
+/// Every problem visible from the config alone (and the input's existence).
+pub fn static_problems(c: &Config) -> Vec<Problem> {
+    let mut p = Vec::new();
+    let s = &c.spec;
+
+    let input = c.input_path();
+    if let Err(e) = cubist_io::Format::from_path(&input) {
+        p.push(Problem::field("input.path", e.to_string()));
+    } else {
+        match std::fs::metadata(&input) {
+            Ok(m) if m.is_file() => {}
+            Ok(_) => p.push(Problem::field("input.path", format!("{} is not a file", input.display()))),
+            Err(e) => p.push(Problem::field("input.path", format!("cannot read {}: {e}", input.display()))),
+        }
+    }
+    let output = c.output_path();
+    if let Err(e) = cubist_io::Format::from_path(&output) {
+        p.push(Problem::field("output.path", e.to_string()));
+    }
+    if output == input {
+        p.push(Problem::field("output.path", "is the input file; refusing to overwrite the scan"));
+    }
+
+    let t = s.clean.weld_tolerance;
+    range(&mut p, "clean.weld_tolerance", t, (0.0..=0.1).contains(&t), "[0, 0.1]");
+
+    let d = &s.decimate;
+    if let Some(r) = d.target_ratio {
+        range(&mut p, "decimate.target_ratio", r, (0.0..=1.0).contains(&r), "[0, 1]");
+    }
+    if let Some(e) = d.max_error_rel {
+        range(&mut p, "decimate.max_error_rel", e, e > 0.0 && e.is_finite(), "a finite number > 0");
+    }
+    let w = d.boundary_weight;
+    range(&mut p, "decimate.boundary_weight", w, w >= 0.0 && w.is_finite(), "a finite number >= 0");
+    let a = d.max_normal_turn_deg;
+    range(&mut p, "decimate.max_normal_turn_deg", a, a > 0.0 && a <= 180.0, "(0, 180]");
+    let q = d.min_quality;
+    range(&mut p, "decimate.min_quality", q, (0.0..1.0).contains(&q), "[0, 1)");
+    if p.iter().all(|x| !x.at.starts_with("decimate.")) {
+        // Anything the crate checks that the list above misses.
+        if let Err(e) = crate::stages::decimate_params(s).validate() {
+            p.push(Problem::field("decimate", e.to_string()));
+        }
+    }
+
+    let st = &s.stylize;
+    let before = p.len();
+    let nonneg = |x: f64| x.is_finite() && x >= 0.0;
+    let pos = |x: f64| x.is_finite() && x > 0.0;
+    range(&mut p, "stylize.lambda", st.lambda, nonneg(st.lambda), "a finite number >= 0");
+    range(&mut p, "stylize.rho0", st.rho0, pos(st.rho0), "a finite number > 0");
+    range(&mut p, "stylize.abstol", st.abstol, pos(st.abstol), "a finite number > 0");
+    range(&mut p, "stylize.reltol", st.reltol, pos(st.reltol), "a finite number > 0");
+    range(&mut p, "stylize.mu", st.mu, st.mu.is_finite() && st.mu > 1.0, "a finite number > 1");
+    range(&mut p, "stylize.tau", st.tau, st.tau.is_finite() && st.tau > 1.0, "a finite number > 1");
+    range(&mut p, "stylize.reldv_tolerance", st.reldv_tolerance, pos(st.reldv_tolerance), "a finite number > 0");
+    if st.max_iterations == 0 {
+        p.push(Problem::field("stylize.max_iterations", "0 is out of range (expected >= 1)"));
+    }
+    if st.max_admm_iterations == 0 {
+        p.push(Problem::field("stylize.max_admm_iterations", "0 is out of range (expected >= 1)"));
+    }
+    if p.len() == before {
+        if let Err(e) = st.validate() {
+            p.push(Problem::field("stylize", e.to_string()));
+        }
+    }
+
+    let r = s.upsample.regularization;
+    range(&mut p, "upsample.regularization", r, (0.0..=1.0).contains(&r), "[0, 1]");
+    if p.iter().all(|x| !x.at.starts_with("upsample.")) {
+        if let Err(e) = s.upsample.params().validate() {
+            p.push(Problem::field("upsample", e.to_string()));
+        }
+    }
+    p
+}
+
+/// Problems that need the input's counts.
+pub fn input_problems(c: &Config, info: &InputInfo) -> Vec<Problem> {
+    let mut p = Vec::new();
+    if let Some(n) = c.spec.decimate.target_faces {
+        if n > info.n_faces {
+            p.push(Problem::field(
+                "decimate.target_faces",
+                format!("{n} is above the input's {} faces", info.n_faces),
+            ));
+        }
+    }
+    if info.n_faces == 0 {
+        p.push(Problem::field("input.path", "the input mesh has no faces"));
+    }
+    p
+}

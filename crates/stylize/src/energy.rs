@@ -1,0 +1,60 @@
+//! The cubic stylization energy [LJ19] eq. 1 in the normalised frame:
+//!
+//! ```text
+//! E(U, R) = sum_i 1/2 tr((R_i D_i - D~_i) W_i (R_i D_i - D~_i)^T) + kappa_i penalty(split(R_i n_i))
+//! ```
+//!
+//! split into its ARAP part and its cubeness part (`kappa_i = lambda_i a_i`; with the default
+//! controls `penalty(split(R n)) = |R n|_1`).
+//!
+//! The ARAP part is evaluated in closed form from quantities the iteration already has (see
+//! [`crate::stencil`]): `E_arap = 3/2 (A + U^T L U) - 3 U . b(R)`, an O(nnz) pass instead of
+//! re-forming every vertex's spokes and rims. [`arap_energy_direct`] is the literal sum, kept
+//! as the test oracle.
+
+use cubist_mesh::{TriMesh, geometry};
+
+use crate::rotation::{self, Mat3};
+use crate::stencil::Stencil;
+
+/// `E_arap(U, R) = 3/2 (A + U^T L U) - 3 U . b` for positions `u` and `b = b(R)` (all
+/// vertices).
+pub fn arap_energy(stencil: &Stencil, u: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    let mut ulu = 0.0;
+    let mut ub = 0.0;
+    for (i, (ui, bi)) in u.iter().zip(b).enumerate() {
+        let mut lu = [0.0; 3];
+        for e in stencil.row(i) {
+            let l = stencil.lap[e];
+            let um = u[stencil.cols[e] as usize];
+            lu[0] += l * um[0];
+            lu[1] += l * um[1];
+            lu[2] += l * um[2];
+        }
+        ulu += ui[0] * lu[0] + ui[1] * lu[1] + ui[2] * lu[2];
+        ub += ui[0] * bi[0] + ui[1] * bi[1] + ui[2] * bi[2];
+    }
+    1.5 * (stencil.rest_quadratic + ulu) - 3.0 * ub
+}
+
+/// The literal spokes-and-rims sum `sum_i sum_{f ∋ i} sum_{e ∈ f} h_e/2 |R_i d_e - d~_e|^2` over
+/// the rest mesh `rest` (normalised frame), deformed positions `u` and rotations `r`.
+pub fn arap_energy_direct(rest: &TriMesh, u: &[[f64; 3]], r: &[Mat3]) -> f64 {
+    let pos = rest.positions();
+    let mut e = 0.0;
+    for (fi, f) in rest.faces().iter().enumerate() {
+        let cot = geometry::face_cotangents(rest, fi);
+        for &i in f {
+            for c in 0..3 {
+                let (j, k) = (f[c] as usize, f[(c + 1) % 3] as usize);
+                let h = 0.5 * cot[(c + 2) % 3];
+                let d = [0, 1, 2].map(|a| pos[k][a] - pos[j][a]);
+                let dd = [0, 1, 2].map(|a| u[k][a] - u[j][a]);
+                let rd = rotation::mul_vec(&r[i as usize], d);
+                let diff: f64 = (0..3).map(|a| (rd[a] - dd[a]).powi(2)).sum();
+                e += 0.5 * h * diff;
+            }
+        }
+    }
+    e
+}

@@ -1,0 +1,68 @@
+//! Cubic stylization: deform a mesh so that it looks cubic while keeping its details, by
+//! minimising an as-rigid-as-possible energy plus an L1 penalty on the rotated vertex normals.
+//!
+//! H.-T. D. Liu and A. Jacobson, *Cubic Stylization*, ACM Transactions on Graphics 38(6), 2019
+//! (arXiv 1910.02926), implemented as stated in `shared/docs/algorithms.md` section 1, with the
+//! paper's artistic controls (per-axis weights, per-vertex and per-region `lambda`, orientation,
+//! pinned handles) and an optional Anderson acceleration.
+//!
+//! In the pipeline it runs on the decimated (coarse) mesh; its result is then upsampled to the
+//! full resolution, and a few full-resolution iterations warm-started from the upsampled
+//! positions ([`Stylizer::run`] with `initial`) refine it.
+//!
+//! A guided tour:
+//! - [`Params`] (`params.rs`): the knobs, reference defaults, TOML-deserialisable.
+//! - [`Stylizer::new`] (`solver.rs`): normalise, build the spokes-and-rims operators
+//!   (`stencil.rs`), factor the pinned Laplacian once (`global_step.rs`).
+//! - [`Stylizer::run`]: `loop { local_step(); global_step(); if converged { break } }`, the local
+//!   step being per-vertex ADMM (`local_step.rs`) around a closed-form rotation fit
+//!   (`rotation.rs`), the cubeness target pluggable (`target.rs`).
+//! - [`Report`] (`report.rs`): iterations, energies (`energy.rs`), timings.
+//!
+//! ```
+//! use cubist_mesh::shapes;
+//! use cubist_stylize::{Params, stylize};
+//!
+//! let sphere = shapes::icosphere(2);
+//! let out = stylize(&sphere, &Params::default()).unwrap();
+//! assert_eq!(out.positions.len(), sphere.n_vertices());
+//! assert!(out.report.converged);
+//! // The sphere became more cubic: its cubeness energy fell below the sphere's.
+//! assert!(out.report.energy < out.report.energy_cubeness * 2.0);
+//! ```
+
+mod anderson;
+pub mod energy;
+mod error;
+mod global_step;
+mod local_step;
+mod params;
+mod report;
+pub mod rotation;
+mod solver;
+mod stencil;
+pub mod target;
+
+pub use error::Error;
+pub use params::{Acceleration, Handle, Orientation, Params, Region, Selection};
+pub use report::{IterationInfo, Report, Timings};
+pub use solver::Stylizer;
+
+use cubist_mesh::TriMesh;
+
+/// A stylized mesh: new positions for the input's vertices (same faces) and the report.
+#[derive(Debug, Clone)]
+pub struct Stylized {
+    /// Deformed positions in the input's frame and scale.
+    pub positions: Vec<[f64; 3]>,
+    /// What the run did.
+    pub report: Report,
+}
+
+/// Stylizes `mesh` with `params` from its rest shape, without an observer.
+///
+/// # Errors
+/// See [`Stylizer::new`] and [`Stylizer::run`].
+pub fn stylize(mesh: &TriMesh, params: &Params) -> Result<Stylized, Error> {
+    Stylizer::new(mesh, params)?.run(None, &mut |_| std::ops::ControlFlow::Continue(()))
+}

@@ -1,0 +1,414 @@
+//! [`Params`]: every knob of the stylization, with the reference's defaults and the paper's
+//! artistic controls.
+//!
+//! `Params` deserialises (serde, `deny_unknown_fields`, every field optional) from a TOML table
+//! such as a pipeline's `[stylize]` section:
+//!
+//! ```toml
+//! lambda = 0.3
+//! axis_weights = [1.0, 1.0, 0.5]
+//! orientation = { euler_deg = [0.0, 0.0, 45.0] }
+//! handles = [0, { nearest = [0.1, 0.2, 0.3] }]
+//! acceleration = { anderson = { m = 5 } }
+//!
+//! [[regions]]
+//! select = { box = { min = [-1.0, -1.0, 0.0], max = [1.0, 1.0, 1.0] } }
+//! lambda = 0.0
+//! ```
+
+use serde::Deserialize;
+
+use crate::Error;
+use crate::rotation::{self, Mat3};
+
+/// Parameters of cubic stylization [LJ19]. `Default` is what the authors' command-line
+/// program effectively runs with (algorithms.md section 1, "Reference defaults").
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    /// Cubeness weight `lambda` of [LJ19] eq. 1: 0 keeps the shape (pure ARAP), larger values
+    /// make it more cubic. Dimensionless in the reference's normalised frame (largest
+    /// bounding-box side 1), so the same value means the same on any scale. Range `[0, inf)`,
+    /// useful `0..~1`. Default 0.2, the reference's.
+    pub lambda: f64,
+    /// Initial ADMM penalty `rho` of every vertex ([B11] section 3.4.1). Range `(0, inf)`.
+    /// Default `1e-3`, the reference's; it adapts by residual balancing.
+    pub rho0: f64,
+    /// Absolute ADMM tolerance `ABSTOL` ([B11] eq. 3.12). Range `(0, inf)`. Default `1e-5`,
+    /// the reference's.
+    pub abstol: f64,
+    /// Relative ADMM tolerance `RELTOL` ([B11] eq. 3.12). Range `(0, inf)`. Default `1e-3`,
+    /// the reference's.
+    pub reltol: f64,
+    /// Residual-balancing ratio `mu` ([B11] eq. 3.13): `rho` changes when one residual exceeds
+    /// `mu` times the other. Range `(1, inf)`. Default 10, the reference's (and [B11]'s).
+    pub mu: f64,
+    /// Residual-balancing factor `tau` ([B11] eq. 3.13) by which `rho` grows or shrinks.
+    /// Range `(1, inf)`. Default 2, the reference's (and [B11]'s).
+    pub tau: f64,
+    /// Cap on ADMM iterations per vertex per local step. Range `>= 1`. Default 100, the
+    /// reference's. A vertex that hits it keeps its previous rotation unless the last iterate
+    /// lowers its energy.
+    pub max_admm_iterations: usize,
+    /// Cap on outer (local-global) iterations. Range `>= 1`. Default 1000, the reference's.
+    pub max_iterations: usize,
+    /// Stop when `reldV = max|U - U_prev| / max|U - V| < reldv_tolerance` (infinity norms over
+    /// all coordinates). Range `(0, 1)`. Default `1e-3`, the reference's.
+    pub reldv_tolerance: f64,
+    /// Per-axis weights `(w_x, w_y, w_z)` of the cubeness term `lambda a_i sum_k w_k |(Q^T R_i
+    /// n_i)_k|` ([LJ19] section 5, "per-axis"): a smaller weight lets that axis stay round.
+    /// Each in `[0, inf)`. Default `[1, 1, 1]` (the plain 1-norm of [LJ19] eq. 1).
+    pub axis_weights: [f64; 3],
+    /// A painted per-vertex `lambda_i` ([LJ19] section 5): one value `>= 0` per input vertex,
+    /// replacing the global [`Params::lambda`] (regions then blend on top). Default `None`.
+    pub lambda_map: Option<Vec<f64>>,
+    /// Regions with their own `lambda` and orientation, applied in order (see [`Region`]).
+    /// Default none.
+    pub regions: Vec<Region>,
+    /// The cube's frame `Q` ([LJ19] section 5, "orientation"): the columns of `Q` are the
+    /// axes the normals are pulled to, in the input's frame. Default the identity (the
+    /// reference aligns with the coordinate axes).
+    pub orientation: Orientation,
+    /// Pinned handles: vertices that stay exactly at their rest positions ([LJ19] section 5).
+    /// Default none (then one vertex per connected component is fixed, which removes only the
+    /// translation).
+    pub handles: Vec<Handle>,
+    /// Keep a vertex's previous rotation when the ADMM result would raise its local energy,
+    /// which makes the total energy non-increasing (the reference has no such guard). Default
+    /// `true`; at convergence it changes nothing.
+    pub monotone: bool,
+    /// Optional acceleration of the local-global iteration. Default [`Acceleration::None`]
+    /// (the plain iteration of the paper).
+    pub acceleration: Acceleration,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            lambda: 0.2,
+            rho0: 1e-3,
+            abstol: 1e-5,
+            reltol: 1e-3,
+            mu: 10.0,
+            tau: 2.0,
+            max_admm_iterations: 100,
+            max_iterations: 1000,
+            reldv_tolerance: 1e-3,
+            axis_weights: [1.0; 3],
+            lambda_map: None,
+            regions: Vec::new(),
+            orientation: Orientation::IDENTITY,
+            handles: Vec::new(),
+            monotone: true,
+            acceleration: Acceleration::None,
+        }
+    }
+}
+
+/// A rotation `Q` (orthonormal, determinant +1) giving the cube's axes as its columns.
+///
+/// Deserialises from `{ euler_deg = [x, y, z] }` (see [`Orientation::from_euler_deg`]) or
+/// `{ matrix = [[..], [..], [..]] }` (rows), validated.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(try_from = "OrientationSpec")]
+pub struct Orientation {
+    matrix: Mat3,
+}
+
+/// Tolerance on `|Q^T Q - I|` and `|det Q - 1|` for a user-given matrix: matrices typed with
+/// 9 or more significant digits pass, anything visibly non-orthonormal fails.
+const ORTHONORMAL_TOL: f64 = 1e-6;
+
+impl Orientation {
+    /// The identity: the coordinate axes.
+    pub const IDENTITY: Self = Self {
+        matrix: rotation::IDENTITY,
+    };
+
+    /// `Q = Rz(z) Ry(y) Rx(x)`, angles in degrees: rotate about the x axis first, then y,
+    /// then z (all about the fixed input axes).
+    pub fn from_euler_deg([x, y, z]: [f64; 3]) -> Result<Self, Error> {
+        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+            return Err(Error::InvalidParam {
+                name: "orientation.euler_deg",
+                reason: format!("angles must be finite, got {:?}", [x, y, z]),
+            });
+        }
+        let (sx, cx) = x.to_radians().sin_cos();
+        let (sy, cy) = y.to_radians().sin_cos();
+        let (sz, cz) = z.to_radians().sin_cos();
+        let rx = [[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]];
+        let ry = [[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]];
+        let rz = [[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]];
+        Ok(Self {
+            matrix: rotation::mul(&rz, &rotation::mul(&ry, &rx)),
+        })
+    }
+
+    /// A given matrix (rows), which must be orthonormal with determinant +1 up to `1e-6`.
+    /// It is re-orthonormalised exactly (the nearest rotation) before use.
+    pub fn from_matrix(m: Mat3) -> Result<Self, Error> {
+        let finite = m.iter().flatten().all(|x| x.is_finite());
+        let mtm = rotation::mul(&rotation::transpose(&m), &m);
+        let off = (0..3)
+            .flat_map(|i| (0..3).map(move |j| (i, j)))
+            .map(|(i, j)| (mtm[i][j] - if i == j { 1.0 } else { 0.0 }).abs())
+            .fold(0.0, f64::max);
+        let d = rotation::det(&m);
+        if !finite || off > ORTHONORMAL_TOL || (d - 1.0).abs() > ORTHONORMAL_TOL {
+            return Err(Error::InvalidParam {
+                name: "orientation.matrix",
+                reason: format!(
+                    "must be a rotation (orthonormal, determinant +1), got {m:?} with |Q^T Q - I| = {off:.3e} and det {d}"
+                ),
+            });
+        }
+        // The nearest rotation to M maximises tr(R M^T).
+        Ok(Self {
+            matrix: rotation::fit_rotation(&rotation::transpose(&m)),
+        })
+    }
+
+    /// The matrix `Q` (rows).
+    pub fn matrix(&self) -> Mat3 {
+        self.matrix
+    }
+
+    /// `P Q`: the orientation carried along by a rotation `P` of the input.
+    pub fn rotated_by(&self, p: &Orientation) -> Orientation {
+        Orientation {
+            matrix: rotation::mul(&p.matrix, &self.matrix),
+        }
+    }
+}
+
+impl Default for Orientation {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+enum OrientationSpec {
+    EulerDeg([f64; 3]),
+    Matrix(Mat3),
+}
+
+impl TryFrom<OrientationSpec> for Orientation {
+    type Error = Error;
+    fn try_from(spec: OrientationSpec) -> Result<Self, Error> {
+        match spec {
+            OrientationSpec::EulerDeg(a) => Orientation::from_euler_deg(a),
+            OrientationSpec::Matrix(m) => Orientation::from_matrix(m),
+        }
+    }
+}
+
+/// A set of vertices with their own `lambda` and, optionally, their own cube frame.
+///
+/// For a vertex in the region, `lambda_i <- (1 - blend) lambda_i + blend * lambda`, and with
+/// an `orientation` and `blend >= 0.5` the vertex uses that frame (rotations are not averaged;
+/// smooth frame blending is issue 7's). Later regions apply on top of earlier ones.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Region {
+    /// Which vertices.
+    pub select: Selection,
+    /// The region's `lambda`, `>= 0`; `None` keeps the value it would have had.
+    #[serde(default)]
+    pub lambda: Option<f64>,
+    /// The region's cube frame; `None` keeps the global one.
+    #[serde(default)]
+    pub orientation: Option<Orientation>,
+    /// Blend weight in `[0, 1]` between the value outside the region (0) and the region's
+    /// own (1). Default 1.
+    #[serde(default = "one")]
+    pub blend: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// How a [`Region`] selects its vertices.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Selection {
+    /// Vertices whose rest position (input frame) lies in the closed axis-aligned box.
+    Box {
+        /// Per-axis minimum.
+        min: [f64; 3],
+        /// Per-axis maximum.
+        max: [f64; 3],
+    },
+    /// Vertices with an index in one of the half-open ranges `[start, end)`.
+    Vertices(Vec<[usize; 2]>),
+}
+
+impl Selection {
+    /// Whether vertex `vi` at rest position `p` (input frame) is selected.
+    pub fn contains(&self, vi: usize, p: [f64; 3]) -> bool {
+        match self {
+            Selection::Box { min, max } => (0..3).all(|k| p[k] >= min[k] && p[k] <= max[k]),
+            Selection::Vertices(ranges) => ranges.iter().any(|&[s, e]| vi >= s && vi < e),
+        }
+    }
+}
+
+/// A pinned handle, resolved to a vertex index when the [`crate::Stylizer`] is built.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum Handle {
+    /// A vertex index.
+    Vertex(usize),
+    /// The vertex nearest to a point (input frame); ties go to the smallest index.
+    Nearest {
+        /// The point.
+        nearest: [f64; 3],
+    },
+}
+
+/// Acceleration of the local-global fixed-point iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Acceleration {
+    /// The plain local-global iteration of [LJ19].
+    #[default]
+    None,
+    /// Anderson acceleration (type II) over the last `m` iterates of the deformed positions,
+    /// safeguarded: a step that does not lower the energy is replaced by the plain one.
+    Anderson {
+        /// History length, `1..=20`; 5 is typical.
+        m: usize,
+    },
+}
+
+impl Params {
+    /// Checks ranges; every violation names the field.
+    pub fn validate(&self) -> Result<(), Error> {
+        fn check(ok: bool, name: &'static str, value: impl std::fmt::Debug, range: &str) -> Result<(), Error> {
+            if ok {
+                Ok(())
+            } else {
+                Err(Error::InvalidParam {
+                    name,
+                    reason: format!("must be {range}, got {value:?}"),
+                })
+            }
+        }
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        let nonneg = |x: f64| x.is_finite() && x >= 0.0;
+        check(nonneg(self.lambda), "lambda", self.lambda, "finite and >= 0")?;
+        check(pos(self.rho0), "rho0", self.rho0, "finite and > 0")?;
+        check(pos(self.abstol), "abstol", self.abstol, "finite and > 0")?;
+        check(pos(self.reltol), "reltol", self.reltol, "finite and > 0")?;
+        check(self.mu.is_finite() && self.mu > 1.0, "mu", self.mu, "finite and > 1")?;
+        check(self.tau.is_finite() && self.tau > 1.0, "tau", self.tau, "finite and > 1")?;
+        check(self.max_admm_iterations >= 1, "max_admm_iterations", self.max_admm_iterations, ">= 1")?;
+        check(self.max_iterations >= 1, "max_iterations", self.max_iterations, ">= 1")?;
+        check(pos(self.reldv_tolerance), "reldv_tolerance", self.reldv_tolerance, "finite and > 0")?;
+        check(self.axis_weights.iter().all(|&w| nonneg(w)), "axis_weights", self.axis_weights, "finite and >= 0")?;
+        if let Some(map) = &self.lambda_map {
+            if let Some((vi, &x)) = map.iter().enumerate().find(|(_, x)| !nonneg(**x)) {
+                return Err(Error::InvalidParam {
+                    name: "lambda_map",
+                    reason: format!("value of vertex {vi} must be finite and >= 0, got {x}"),
+                });
+            }
+        }
+        for r in &self.regions {
+            if let Some(l) = r.lambda {
+                check(nonneg(l), "regions.lambda", l, "finite and >= 0")?;
+            }
+            check(r.blend.is_finite() && (0.0..=1.0).contains(&r.blend), "regions.blend", r.blend, "in [0, 1]")?;
+        }
+        if let Acceleration::Anderson { m } = self.acceleration {
+            check((1..=20).contains(&m), "acceleration.anderson.m", m, "in 1..=20")?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_reference() {
+        let p = Params::default();
+        assert_eq!((p.lambda, p.rho0, p.abstol, p.reltol), (0.2, 1e-3, 1e-5, 1e-3));
+        assert_eq!((p.mu, p.tau, p.max_admm_iterations, p.max_iterations), (10.0, 2.0, 100, 1000));
+        assert_eq!(p.reldv_tolerance, 1e-3);
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn deserialises_a_toml_table() {
+        let text = r#"
+            lambda = 0.3
+            axis_weights = [1.0, 1.0, 0.5]
+            orientation = { euler_deg = [0.0, 0.0, 90.0] }
+            handles = [3, { nearest = [0.1, 0.2, 0.3] }]
+            acceleration = { anderson = { m = 5 } }
+
+            [[regions]]
+            select = { box = { min = [-1.0, -1.0, 0.0], max = [1.0, 1.0, 1.0] } }
+            lambda = 0.0
+
+            [[regions]]
+            select = { vertices = [[0, 10], [20, 30]] }
+            orientation = { matrix = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]] }
+            blend = 0.5
+        "#;
+        let p: Params = toml::from_str(text).unwrap();
+        assert_eq!(p.lambda, 0.3);
+        assert_eq!(p.axis_weights, [1.0, 1.0, 0.5]);
+        assert_eq!(p.handles, vec![Handle::Vertex(3), Handle::Nearest { nearest: [0.1, 0.2, 0.3] }]);
+        assert_eq!(p.acceleration, Acceleration::Anderson { m: 5 });
+        assert_eq!(p.regions.len(), 2);
+        assert_eq!(p.regions[1].blend, 0.5);
+        let q = p.orientation.matrix();
+        let q2 = p.regions[1].orientation.unwrap().matrix();
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((q[i][j] - q2[i][j]).abs() < 1e-15);
+            }
+        }
+        assert!(p.regions[1].select.contains(25, [9.0; 3]));
+        assert!(!p.regions[1].select.contains(10, [0.0; 3]));
+        assert!(p.regions[0].select.contains(99, [0.0, 0.5, 1.0]));
+        p.validate().unwrap();
+        assert_eq!(toml::from_str::<Params>("").unwrap(), Params::default());
+    }
+
+    #[test]
+    fn rejects_unknown_fields_and_bad_values() {
+        assert!(toml::from_str::<Params>("lamda = 0.3").is_err());
+        let bad = "orientation = { matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]] }";
+        let err = toml::from_str::<Params>(bad).unwrap_err().to_string();
+        assert!(err.contains("rotation"), "{err}");
+        let p = Params {
+            lambda: -1.0,
+            ..Params::default()
+        };
+        assert!(matches!(p.validate(), Err(Error::InvalidParam { name: "lambda", .. })));
+        let p = Params {
+            lambda_map: Some(vec![0.1, f64::NAN]),
+            ..Params::default()
+        };
+        assert!(p.validate().is_err());
+    }
+
+    #[test]
+    fn euler_angles_compose_about_fixed_axes() {
+        let q = Orientation::from_euler_deg([0.0, 0.0, 90.0]).unwrap().matrix();
+        // Rz(90) sends x to y.
+        let x = rotation::mul_vec(&q, [1.0, 0.0, 0.0]);
+        assert!((x[1] - 1.0).abs() < 1e-15 && x[0].abs() < 1e-15);
+        let q = Orientation::from_euler_deg([90.0, 90.0, 0.0]).unwrap().matrix();
+        // Rx first: y -> z; then Ry(90): z -> x.
+        let y = rotation::mul_vec(&q, [0.0, 1.0, 0.0]);
+        assert!((y[0] - 1.0).abs() < 1e-15, "{y:?}");
+    }
+}

@@ -1,0 +1,403 @@
+//! The rotation fit of the local step: `R = argmax_{R in SO(3)} tr(R S)` for a 3x3 `S`
+//! ([LJ19] eq. 6, the orthogonal Procrustes problem with a determinant constraint).
+//!
+//! The fast path is Horn's closed-form quaternion method (B. K. P. Horn, "Closed-form solution
+//! of absolute orientation using unit quaternions", JOSA A 4(4), 1987): `tr(R S)` is the
+//! quadratic form `q^T N q` of the unit quaternion `q` of `R`, for a symmetric traceless 4x4
+//! `N` built from `S`, so the best rotation is the eigenvector of `N`'s largest eigenvalue.
+//! That eigenvalue is the largest root of the characteristic quartic, found by Newton's method
+//! from an upper bound (monotone from above because all roots are real), and its eigenvector is
+//! the largest column of the adjugate of `N - lambda I` (as in Theobald's QCP method). Both
+//! steps are a fixed, small number of flops and need no branches on the data except the stop.
+//!
+//! When the top eigenvalue is close to the next one, the adjugate column is small and
+//! inaccurate; then (and for zero or non-finite `S`) the fit falls back to a 3x3 SVD
+//! (nalgebra) with the reference's determinant fix: `S = U Sigma V^T`, `R = V U^T`, and when
+//! `det R < 0` the column of `U` of the smallest singular value is negated.
+//!
+//! Shapes: `Mat3` is row-major `[[f64; 3]; 3]`, `m[r][c]`.
+
+/// A row-major 3x3 matrix.
+pub type Mat3 = [[f64; 3]; 3];
+
+/// The identity.
+pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// Newton iterations for the quartic's largest root before giving up on the fast path. From the
+/// upper bound `sqrt(3) |S|_F` a simple root is reached in 5 to 8 steps; a (near) double root
+/// converges only linearly, and such an `S` goes to the SVD anyway.
+const MAX_NEWTON: usize = 40;
+
+/// The fast path is trusted when the largest adjugate column of `N - lambda I` (for `|S|_F = 1`)
+/// has at least this norm. That column equals `prod_{j > 1} (lambda_j - lambda_1) q` and its
+/// error from a root error `delta` is about `delta / prod`, with `delta ~ 1e-16 / prod`; so
+/// `1e-3` keeps the quaternion error near `1e-10` and sends only nearly degenerate fits (two
+/// singular values nearly cancelling) to the SVD.
+const MIN_ADJUGATE: f64 = 1e-3;
+
+/// `R = argmax tr(R S)` over rotations (see the module doc).
+#[inline]
+pub fn fit_rotation(s: &Mat3) -> Mat3 {
+    match fit_rotation_horn(s) {
+        Some(r) => r,
+        None => fit_rotation_svd(s),
+    }
+}
+
+/// Horn's quaternion method; `None` when the problem is too ill-conditioned for it (or `S` is
+/// zero or not finite).
+pub fn fit_rotation_horn(s: &Mat3) -> Option<Mat3> {
+    let f2: f64 = s.iter().flatten().map(|x| x * x).sum();
+    if !(f2 > 1e-300 && f2.is_finite()) {
+        return None;
+    }
+    let inv = 1.0 / f2.sqrt();
+    let [[sxx, sxy, sxz], [syx, syy, syz], [szx, szy, szz]] = s.map(|r| r.map(|x| x * inv));
+
+    // Horn's N, for tr(R S) = sum b^T R a with S = sum a b^T.
+    let n = [
+        [sxx + syy + szz, syz - szy, szx - sxz, sxy - syx],
+        [syz - szy, sxx - syy - szz, sxy + syx, szx + sxz],
+        [szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy],
+        [sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz],
+    ];
+    // det(N - x I) = x^4 + c2 x^2 + c1 x + c0 with c2 = -2 |S|_F^2 = -2, c1 = -8 det S.
+    let det_s = sxx * (syy * szz - syz * szy) - sxy * (syx * szz - syz * szx)
+        + sxz * (syx * szy - syy * szx);
+    let c2 = -2.0;
+    let c1 = -8.0 * det_s;
+    let c0 = det4(&n);
+    // The largest eigenvalue is at most sigma_1 + sigma_2 + sigma_3 <= sqrt(3) |S|_F.
+    let mut x = 3f64.sqrt();
+    let mut converged = false;
+    for _ in 0..MAX_NEWTON {
+        let x2 = x * x;
+        let p = (x2 + c2) * x2 + c1 * x + c0;
+        let dp = (4.0 * x2 + 2.0 * c2) * x + c1;
+        if dp <= 0.0 {
+            break;
+        }
+        let step = p / dp;
+        x -= step;
+        if step.abs() <= 1e-15 * x.abs().max(1e-3) {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return None;
+    }
+    let mut a = n;
+    for (k, row) in a.iter_mut().enumerate() {
+        row[k] -= x;
+    }
+    let adj = adjugate4(&a);
+    let mut best = 0;
+    let mut best_norm2 = -1.0;
+    for (k, col) in adj.iter().enumerate() {
+        let n2: f64 = col.iter().map(|c| c * c).sum();
+        if n2 > best_norm2 {
+            best_norm2 = n2;
+            best = k;
+        }
+    }
+    if !(best_norm2 >= MIN_ADJUGATE * MIN_ADJUGATE) {
+        return None;
+    }
+    let q = adj[best].map(|c| c / best_norm2.sqrt());
+    Some(quaternion_to_matrix(q))
+}
+
+/// The SVD fit with the reference's determinant fix (see the module doc). Zero or non-finite
+/// `S` gives the identity.
+pub fn fit_rotation_svd(s: &Mat3) -> Mat3 {
+    if !s.iter().flatten().all(|x| x.is_finite()) {
+        return IDENTITY;
+    }
+    let m = nalgebra::Matrix3::from_fn(|r, c| s[r][c]);
+    let svd = m.svd(true, true);
+    let (Some(mut u), Some(v_t)) = (svd.u, svd.v_t) else {
+        return IDENTITY;
+    };
+    let v = v_t.transpose();
+    let r = v * u.transpose();
+    let r = if r.determinant() < 0.0 {
+        let sv = svd.singular_values;
+        let mut k = 0;
+        for j in 1..3 {
+            if sv[j] < sv[k] {
+                k = j;
+            }
+        }
+        for row in 0..3 {
+            u[(row, k)] = -u[(row, k)];
+        }
+        v * u.transpose()
+    } else {
+        r
+    };
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| r[(i, j)]))
+}
+
+/// The rotation matrix of the unit quaternion `(w, x, y, z)`.
+#[inline]
+fn quaternion_to_matrix([w, x, y, z]: [f64; 4]) -> Mat3 {
+    [
+        [
+            w * w + x * x - y * y - z * z,
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (y * x + w * z),
+            w * w - x * x + y * y - z * z,
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (z * x - w * y),
+            2.0 * (z * y + w * x),
+            w * w - x * x - y * y + z * z,
+        ],
+    ]
+}
+
+/// Determinant of a 4x4 matrix by its 2x2 minors.
+#[inline]
+fn det4(m: &[[f64; 4]; 4]) -> f64 {
+    let (s, c) = minors2(m);
+    s[0] * c[5] - s[1] * c[4] + s[2] * c[3] + s[3] * c[2] - s[4] * c[1] + s[5] * c[0]
+}
+
+/// The twelve 2x2 minors of rows 0-1 (`s`) and rows 2-3 (`c`) used by the Laplace expansion.
+#[inline]
+fn minors2(m: &[[f64; 4]; 4]) -> ([f64; 6], [f64; 6]) {
+    let s = [
+        m[0][0] * m[1][1] - m[1][0] * m[0][1],
+        m[0][0] * m[1][2] - m[1][0] * m[0][2],
+        m[0][0] * m[1][3] - m[1][0] * m[0][3],
+        m[0][1] * m[1][2] - m[1][1] * m[0][2],
+        m[0][1] * m[1][3] - m[1][1] * m[0][3],
+        m[0][2] * m[1][3] - m[1][2] * m[0][3],
+    ];
+    let c = [
+        m[2][0] * m[3][1] - m[3][0] * m[2][1],
+        m[2][0] * m[3][2] - m[3][0] * m[2][2],
+        m[2][0] * m[3][3] - m[3][0] * m[2][3],
+        m[2][1] * m[3][2] - m[3][1] * m[2][2],
+        m[2][1] * m[3][3] - m[3][1] * m[2][3],
+        m[2][2] * m[3][3] - m[3][2] * m[2][3],
+    ];
+    (s, c)
+}
+
+/// The adjugate of a 4x4 matrix (the inverse times the determinant), as columns: `adj[k]` is
+/// column `k`. For a symmetric matrix rows and columns coincide.
+#[inline]
+fn adjugate4(m: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
+    let (s, c) = minors2(m);
+    // Row r of the inverse-times-determinant; the matrix is symmetric here, so these rows are
+    // also the columns.
+    [
+        [
+            m[1][1] * c[5] - m[1][2] * c[4] + m[1][3] * c[3],
+            -m[0][1] * c[5] + m[0][2] * c[4] - m[0][3] * c[3],
+            m[3][1] * s[5] - m[3][2] * s[4] + m[3][3] * s[3],
+            -m[2][1] * s[5] + m[2][2] * s[4] - m[2][3] * s[3],
+        ],
+        [
+            -m[1][0] * c[5] + m[1][2] * c[2] - m[1][3] * c[1],
+            m[0][0] * c[5] - m[0][2] * c[2] + m[0][3] * c[1],
+            -m[3][0] * s[5] + m[3][2] * s[2] - m[3][3] * s[1],
+            m[2][0] * s[5] - m[2][2] * s[2] + m[2][3] * s[1],
+        ],
+        [
+            m[1][0] * c[4] - m[1][1] * c[2] + m[1][3] * c[0],
+            -m[0][0] * c[4] + m[0][1] * c[2] - m[0][3] * c[0],
+            m[3][0] * s[4] - m[3][1] * s[2] + m[3][3] * s[0],
+            -m[2][0] * s[4] + m[2][1] * s[2] - m[2][3] * s[0],
+        ],
+        [
+            -m[1][0] * c[3] + m[1][1] * c[1] - m[1][2] * c[0],
+            m[0][0] * c[3] - m[0][1] * c[1] + m[0][2] * c[0],
+            -m[3][0] * s[3] + m[3][1] * s[1] - m[3][2] * s[0],
+            m[2][0] * s[3] - m[2][1] * s[1] + m[2][2] * s[0],
+        ],
+    ]
+}
+
+/// `tr(R S)`.
+#[inline]
+pub fn trace_product(r: &Mat3, s: &Mat3) -> f64 {
+    let mut t = 0.0;
+    for i in 0..3 {
+        for k in 0..3 {
+            t += r[i][k] * s[k][i];
+        }
+    }
+    t
+}
+
+/// `R v`.
+#[inline]
+pub fn mul_vec(r: &Mat3, v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
+}
+
+/// `R^T v`.
+#[inline]
+pub fn mul_transpose_vec(r: &Mat3, v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| r[0][i] * v[0] + r[1][i] * v[1] + r[2][i] * v[2])
+}
+
+/// `A B`.
+#[inline]
+pub fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]))
+}
+
+/// `A^T`.
+#[inline]
+pub fn transpose(a: &Mat3) -> Mat3 {
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[j][i]))
+}
+
+/// Determinant.
+#[inline]
+pub fn det(a: &Mat3) -> f64 {
+    a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (SplitMix64) so the tests need no rand dependency.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+        fn mat(&mut self) -> Mat3 {
+            [0; 3].map(|_| [0; 3].map(|_| self.next()))
+        }
+    }
+
+    /// Agreement of the fit with the SVD oracle (the tolerance the issue asks for).
+    const ORACLE_TOL: f64 = 1e-9;
+
+    fn max_diff(a: &Mat3, b: &Mat3) -> f64 {
+        a.iter()
+            .flatten()
+            .zip(b.iter().flatten())
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    }
+
+    fn is_rotation(r: &Mat3) -> bool {
+        let rtr = mul(&transpose(r), r);
+        max_diff(&rtr, &IDENTITY) < 1e-12 && (det(r) - 1.0).abs() < 1e-12
+    }
+
+    /// How well the optimum is separated: the gap of Horn's top eigenvalue relative to the
+    /// norm. Below 1e-6 the optimal rotation itself is ill-conditioned and two exact methods may
+    /// disagree by more than 1e-9 while being equally optimal.
+    fn separation(s: &Mat3) -> f64 {
+        let m = nalgebra::Matrix3::from_fn(|r, c| s[r][c]);
+        let mut sv: Vec<f64> = m.singular_values().iter().copied().collect();
+        sv.sort_by(|a, b| b.total_cmp(a));
+        let sign = m.determinant().signum();
+        (sv[1] + sign * sv[2]) / sv[0].max(1e-300)
+    }
+
+    fn check(s: &Mat3) {
+        let r = fit_rotation(s);
+        let oracle = fit_rotation_svd(s);
+        assert!(is_rotation(&r), "{r:?}");
+        assert!(
+            trace_product(&r, s) >= trace_product(&oracle, s) - 1e-12,
+            "fit is less optimal than the SVD for {s:?}"
+        );
+        if separation(s) > 1e-6 {
+            assert!(
+                max_diff(&r, &oracle) < ORACLE_TOL,
+                "{s:?}: {r:?} vs {oracle:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn agrees_with_svd_on_random_matrices() {
+        let mut rng = Rng(1);
+        for _ in 0..20_000 {
+            check(&rng.mat());
+        }
+    }
+
+    #[test]
+    fn agrees_with_svd_on_rank_two_and_rank_one() {
+        let mut rng = Rng(2);
+        for _ in 0..5000 {
+            // S = a1 b1^T + a2 b2^T has rank two, like the spokes of a flat one-ring.
+            let a = [0; 2].map(|_| [rng.next(), rng.next(), rng.next()]);
+            let b = [0; 2].map(|_| [rng.next(), rng.next(), rng.next()]);
+            let s: Mat3 = [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[0][i] * b[0][j] + a[1][i] * b[1][j]));
+            check(&s);
+            let s1: Mat3 = [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[0][i] * b[0][j]));
+            let r = fit_rotation(&s1);
+            assert!(is_rotation(&r));
+            assert!(trace_product(&r, &s1) >= trace_product(&fit_rotation_svd(&s1), &s1) - 1e-12);
+        }
+    }
+
+    #[test]
+    fn agrees_with_svd_on_reflected_inputs() {
+        let mut rng = Rng(3);
+        for _ in 0..5000 {
+            let mut s = rng.mat();
+            if det(&s) > 0.0 {
+                for v in &mut s[0] {
+                    *v = -*v;
+                }
+            }
+            check(&s);
+        }
+        // A pure reflection with a clear smallest singular value.
+        check(&[[1.0, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, -0.1]]);
+    }
+
+    #[test]
+    fn recovers_a_known_rotation() {
+        let mut rng = Rng(4);
+        for _ in 0..1000 {
+            let r0 = fit_rotation_svd(&rng.mat());
+            // S = sum a (R0 a)^T = A A^T R0^T is maximised by R0 when A A^T is SPD.
+            let pts: Vec<[f64; 3]> = (0..5).map(|_| [rng.next(), rng.next(), rng.next()]).collect();
+            let mut s = [[0.0; 3]; 3];
+            for p in &pts {
+                let q = mul_vec(&r0, *p);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        s[i][j] += p[i] * q[j];
+                    }
+                }
+            }
+            let r = fit_rotation(&s);
+            assert!(max_diff(&r, &r0) < ORACLE_TOL);
+            assert!(fit_rotation_horn(&s).is_some(), "well-posed fits take the fast path");
+        }
+    }
+
+    #[test]
+    fn degenerate_inputs_give_a_rotation() {
+        for s in [[[0.0; 3]; 3], [[f64::NAN; 3]; 3], [[1e-200; 3]; 3]] {
+            assert!(is_rotation(&fit_rotation(&s)));
+        }
+        assert_eq!(fit_rotation(&IDENTITY), IDENTITY);
+    }
+}

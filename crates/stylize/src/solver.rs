@@ -1,0 +1,463 @@
+//! The driver: precomputation ([`Stylizer::new`]) and the local-global iteration
+//! ([`Stylizer::run`]), [LJ19] Algorithm 1.
+
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use cubist_mesh::{Components, Normalization, TriMesh, geometry};
+
+use crate::anderson::Anderson;
+use crate::energy;
+use crate::global_step::{self, GlobalSolver};
+use crate::local_step::{Admm, LocalProblem, VertexState, local_step};
+use crate::params::{Acceleration, Handle, Params};
+use crate::report::{IterationInfo, Report, Timings};
+use crate::rotation::Mat3;
+use crate::stencil::Stencil;
+use crate::target::Cube;
+use crate::{Error, Stylized};
+
+/// Below this `max|U - U_prev|` (normalised frame, where coordinates are of order 1) an
+/// update is round-off, about 1e4 ulps: the run has converged even when `reldV` is a ratio of
+/// two round-off quantities (with `lambda = 0` the deformation itself is zero).
+const ROUNDOFF_FLOOR: f64 = 1e-12;
+
+/// A mesh prepared for stylization: normalised rest geometry, spokes-and-rims operators,
+/// per-vertex weights and the factored pinned Laplacian. Build once, [`run`](Self::run) as often
+/// as needed (for example warm-started from an upsampled result).
+#[derive(Debug)]
+pub struct Stylizer {
+    normalization: Normalization,
+    rest_mesh: TriMesh,
+    normals: Vec<[f64; 3]>,
+    kappa: Vec<f64>,
+    target: Cube,
+    stencil: Stencil,
+    global: GlobalSolver,
+    pinned: Vec<u32>,
+    admm: Admm,
+    rho0: f64,
+    max_iterations: usize,
+    reldv_tolerance: f64,
+    acceleration: Acceleration,
+    precompute_seconds: f64,
+}
+
+impl Stylizer {
+    /// Precomputes everything that depends only on the rest mesh and the parameters.
+    ///
+    /// # Errors
+    /// Invalid parameters, a mesh without faces, unreferenced vertices or degenerate faces
+    /// (run `cubist_mesh::clean` first), handles out of range, a Laplacian that cannot be
+    /// factored, or non-finite rest quantities.
+    pub fn new(mesh: &TriMesh, params: &Params) -> Result<Self, Error> {
+        let start = Instant::now();
+        params.validate()?;
+        let n = mesh.n_vertices();
+        if mesh.n_faces() == 0 {
+            return Err(Error::EmptyMesh);
+        }
+        check_referenced(mesh)?;
+        check_nondegenerate(mesh)?;
+        if let Some(map) = &params.lambda_map {
+            if map.len() != n {
+                return Err(Error::LengthMismatch {
+                    what: "lambda_map",
+                    expected: n,
+                    got: map.len(),
+                });
+            }
+        }
+
+        let normalization = Normalization::reference(mesh.positions());
+        let rest: Vec<[f64; 3]> = mesh.positions().iter().map(|&p| normalization.apply(p)).collect();
+        let rest_mesh = mesh
+            .with_positions(rest)
+            .map_err(|_| Error::NonFinite {
+                stage: "rest geometry",
+                vertex: 0,
+            })?;
+        let normals = geometry::vertex_normals(&rest_mesh);
+        let areas = geometry::barycentric_areas(&rest_mesh);
+
+        // Per-vertex lambda and frame: the painted map or the global value, then the regions.
+        let mut lambda: Vec<f64> = match &params.lambda_map {
+            Some(map) => map.clone(),
+            None => vec![params.lambda; n],
+        };
+        let mut frames: Vec<Mat3> = vec![params.orientation.matrix()];
+        let mut frame_of: Vec<u32> = Vec::new();
+        for region in &params.regions {
+            let frame = region.orientation.map(|q| {
+                frames.push(q.matrix());
+                (frames.len() - 1) as u32
+            });
+            if frame.is_some() && frame_of.is_empty() {
+                frame_of = vec![0; n];
+            }
+            for (vi, p) in mesh.positions().iter().enumerate() {
+                if !region.select.contains(vi, *p) {
+                    continue;
+                }
+                if let Some(l) = region.lambda {
+                    lambda[vi] = (1.0 - region.blend) * lambda[vi] + region.blend * l;
+                }
+                if let Some(f) = frame {
+                    if region.blend >= 0.5 {
+                        frame_of[vi] = f;
+                    }
+                }
+            }
+        }
+        let kappa: Vec<f64> = lambda.iter().zip(&areas).map(|(l, a)| l * a).collect();
+        let target = Cube::new(frames, frame_of, params.axis_weights);
+
+        let stencil = Stencil::new(&rest_mesh);
+        if let Some(e) = stencil
+            .p
+            .iter()
+            .chain(&stencil.g)
+            .position(|v| !v.iter().all(|x| x.is_finite()))
+        {
+            return Err(Error::NonFinite {
+                stage: "rest geometry",
+                vertex: stencil.cols[e % stencil.cols.len()] as usize,
+            });
+        }
+
+        let pinned = resolve_pins(mesh, &params.handles)?;
+        let global = GlobalSolver::new(&stencil, rest_mesh.positions(), &pinned)?;
+
+        let admm = Admm {
+            abstol: params.abstol,
+            reltol: params.reltol,
+            mu: params.mu,
+            tau: params.tau,
+            max_iterations: params.max_admm_iterations,
+            monotone: params.monotone,
+        };
+        let precompute_seconds = start.elapsed().as_secs_f64();
+        log::debug!(
+            "stylize precompute: {n} vertices, {} pinned, factor {} nonzeros, {precompute_seconds:.3} s",
+            pinned.len(),
+            global.factor_len()
+        );
+        Ok(Self {
+            normalization,
+            rest_mesh,
+            normals,
+            kappa,
+            target,
+            stencil,
+            global,
+            pinned,
+            admm,
+            rho0: params.rho0,
+            max_iterations: params.max_iterations,
+            reldv_tolerance: params.reldv_tolerance,
+            acceleration: params.acceleration,
+            precompute_seconds,
+        })
+    }
+
+    /// Number of vertices.
+    pub fn n_vertices(&self) -> usize {
+        self.rest_mesh.n_vertices()
+    }
+
+    /// The pinned vertices, sorted: the handles and one vertex per component without one.
+    pub fn pinned(&self) -> &[u32] {
+        &self.pinned
+    }
+
+    /// The reference normalisation used on the way in (and inverted on the way out).
+    pub fn normalization(&self) -> Normalization {
+        self.normalization
+    }
+
+    /// The rest mesh in the normalised frame.
+    pub fn rest_mesh(&self) -> &TriMesh {
+        &self.rest_mesh
+    }
+
+    /// Runs the local-global iteration from `initial` (positions in the input's frame, e.g. an
+    /// upsampled result) or from the rest shape. `observer` sees every outer iteration and may
+    /// stop the run by returning `ControlFlow::Break(())`; the result so far is returned.
+    ///
+    /// # Errors
+    /// A wrong-length or non-finite `initial`, or a non-finite value during the iteration.
+    pub fn run(
+        &self,
+        initial: Option<&[[f64; 3]]>,
+        observer: &mut dyn FnMut(&IterationInfo) -> ControlFlow<()>,
+    ) -> Result<Stylized, Error> {
+        let start = Instant::now();
+        let n = self.n_vertices();
+        let rest = self.rest_mesh.positions();
+        let mut u: Vec<[f64; 3]> = match initial {
+            None => rest.to_vec(),
+            Some(p) => {
+                if p.len() != n {
+                    return Err(Error::LengthMismatch {
+                        what: "initial positions",
+                        expected: n,
+                        got: p.len(),
+                    });
+                }
+                if let Some(vi) = p.iter().position(|q| !q.iter().all(|x| x.is_finite())) {
+                    return Err(Error::NonFinite {
+                        stage: "initial positions",
+                        vertex: vi,
+                    });
+                }
+                p.iter().map(|&q| self.normalization.apply(q)).collect()
+            }
+        };
+        let problem = LocalProblem {
+            stencil: &self.stencil,
+            normals: &self.normals,
+            kappa: &self.kappa,
+            target: &self.target,
+            admm: self.admm,
+        };
+        let mut states = vec![VertexState::initial(self.rho0); n];
+        let mut b = vec![[0.0; 3]; n];
+        let mut u_prev = u.clone();
+        let mut scratch = self.global.scratch();
+        let mut anderson = match self.acceleration {
+            Acceleration::None => None,
+            Acceleration::Anderson { m } => Some(Anderson::new(m, 3 * n)),
+        };
+
+        let mut timings = Timings {
+            precompute: self.precompute_seconds,
+            ..Timings::default()
+        };
+        let mut report = Report {
+            iterations: 0,
+            reldv: f64::INFINITY,
+            energy: f64::NAN,
+            energy_arap: f64::NAN,
+            energy_cubeness: f64::NAN,
+            admm_iterations_mean: 0.0,
+            admm_not_converged: 0,
+            converged: false,
+            stopped: false,
+            accelerated_steps: 0,
+            vertices: n,
+            faces: self.rest_mesh.n_faces(),
+            pinned: self.pinned.len(),
+            seconds: timings,
+        };
+        let mut admm_total = 0u64;
+        // Acceleration bookkeeping: the plain image G(x_k) of the last iteration and the
+        // ADMM state before the local step, to fall back to when an accelerated iterate is
+        // rejected; `accelerated` says whether `u` is an extrapolated iterate.
+        let mut plain = if anderson.is_some() { u.clone() } else { Vec::new() };
+        let mut backup = if anderson.is_some() { states.clone() } else { Vec::new() };
+        let mut accelerated = false;
+        let mut last_energy = f64::INFINITY;
+        for iteration in 1..=self.max_iterations {
+            // Local step.
+            let t = Instant::now();
+            if anderson.is_some() {
+                backup.copy_from_slice(&states);
+            }
+            local_step(&problem, &u, &mut states);
+            timings.local += t.elapsed().as_secs_f64();
+
+            // Global step.
+            let t = Instant::now();
+            global_step::rhs(&self.stencil, &states, &mut b);
+            if accelerated {
+                // Safeguard: keep the extrapolated iterate only if its energy (with the
+                // rotations just fitted to it) is not above the last plain energy.
+                let trial = energy::arap_energy(&self.stencil, &u, &b)
+                    + states.iter().map(|s| s.cubeness).sum::<f64>();
+                if trial <= last_energy {
+                    report.accelerated_steps += 1;
+                } else {
+                    u.copy_from_slice(&plain);
+                    states.copy_from_slice(&backup);
+                    if let Some(acc) = anderson.as_mut() {
+                        acc.reset();
+                    }
+                    timings.global += t.elapsed().as_secs_f64();
+                    let t = Instant::now();
+                    local_step(&problem, &u, &mut states);
+                    timings.local += t.elapsed().as_secs_f64();
+                    global_step::rhs(&self.stencil, &states, &mut b);
+                }
+            }
+            std::mem::swap(&mut u, &mut u_prev);
+            self.global.solve(&b, &mut scratch, &mut u);
+            let energy_arap = energy::arap_energy(&self.stencil, &u, &b);
+            let energy_cubeness: f64 = states.iter().map(|s| s.cubeness).sum();
+            timings.global += t.elapsed().as_secs_f64();
+
+            let iters: u64 = states.iter().map(|s| s.admm_iterations as u64).sum();
+            admm_total += iters;
+            let (reldv, max_change) = relative_change(&u, &u_prev, rest)?;
+            let energy = energy_arap + energy_cubeness;
+            if !energy.is_finite() {
+                return Err(Error::NonFinite {
+                    stage: "global step",
+                    vertex: 0,
+                });
+            }
+            last_energy = energy;
+            report.iterations = iteration;
+            report.reldv = reldv;
+            report.energy = energy;
+            report.energy_arap = energy_arap;
+            report.energy_cubeness = energy_cubeness;
+            let info = IterationInfo {
+                iteration,
+                reldv,
+                energy,
+                energy_arap,
+                energy_cubeness,
+                admm_iterations_mean: iters as f64 / n as f64,
+            };
+            if reldv < self.reldv_tolerance || max_change <= ROUNDOFF_FLOOR {
+                report.converged = true;
+            }
+            if observer(&info).is_break() {
+                report.stopped = !report.converged;
+                break;
+            }
+            if report.converged {
+                break;
+            }
+            accelerated = false;
+            if let Some(acc) = anderson.as_mut() {
+                let t = Instant::now();
+                plain.copy_from_slice(&u);
+                // u_prev = x_k, u = G(x_k).
+                accelerated = acc.extrapolate(&u_prev, &plain, &mut u);
+                timings.global += t.elapsed().as_secs_f64();
+            }
+        }
+        report.admm_iterations_mean =
+            admm_total as f64 / (n as f64 * report.iterations.max(1) as f64);
+        report.admm_not_converged = states.iter().filter(|s| !s.converged).count();
+        timings.total = timings.precompute + start.elapsed().as_secs_f64();
+        report.seconds = timings;
+        let positions = u.iter().map(|&q| self.normalization.invert(q)).collect();
+        Ok(Stylized { positions, report })
+    }
+}
+
+/// `(max|U - U_prev| / max|U - V|, max|U - U_prev|)`, infinity norms over all coordinates;
+/// errors on a non-finite coordinate.
+fn relative_change(
+    u: &[[f64; 3]],
+    u_prev: &[[f64; 3]],
+    rest: &[[f64; 3]],
+) -> Result<(f64, f64), Error> {
+    let mut num = 0.0f64;
+    let mut den = 0.0f64;
+    for (vi, ((a, b), v)) in u.iter().zip(u_prev).zip(rest).enumerate() {
+        for k in 0..3 {
+            if !a[k].is_finite() {
+                return Err(Error::NonFinite {
+                    stage: "global step",
+                    vertex: vi,
+                });
+            }
+            num = num.max((a[k] - b[k]).abs());
+            den = den.max((a[k] - v[k]).abs());
+        }
+    }
+    let rel = if den > 0.0 {
+        num / den
+    } else if num == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    };
+    Ok((rel, num))
+}
+
+fn check_referenced(mesh: &TriMesh) -> Result<(), Error> {
+    let mut used = vec![false; mesh.n_vertices()];
+    for f in mesh.faces() {
+        for &v in f {
+            used[v as usize] = true;
+        }
+    }
+    let count = used.iter().filter(|&&u| !u).count();
+    match used.iter().position(|&u| !u) {
+        Some(vertex) => Err(Error::UnreferencedVertex { vertex, count }),
+        None => Ok(()),
+    }
+}
+
+fn check_nondegenerate(mesh: &TriMesh) -> Result<(), Error> {
+    let bad: Vec<usize> = (0..mesh.n_faces())
+        .filter(|&fi| geometry::is_degenerate(mesh, fi))
+        .collect();
+    match bad.first() {
+        Some(&face) => Err(Error::DegenerateFace {
+            face,
+            count: bad.len(),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The user's handles as vertex indices, plus, for every connected component without a
+/// handle, the first corner of its first face (the reference pins the first corner of face 0,
+/// which is component 0's choice here).
+fn resolve_pins(mesh: &TriMesh, handles: &[Handle]) -> Result<Vec<u32>, Error> {
+    let n = mesh.n_vertices();
+    let mut pinned = Vec::with_capacity(handles.len() + 1);
+    for (hi, h) in handles.iter().enumerate() {
+        let vi = match *h {
+            Handle::Vertex(vi) => {
+                if vi >= n {
+                    return Err(Error::HandleOutOfRange {
+                        handle: hi,
+                        vertex: vi,
+                        n_vertices: n,
+                    });
+                }
+                vi
+            }
+            Handle::Nearest { nearest } => {
+                if !nearest.iter().all(|x| x.is_finite()) {
+                    return Err(Error::InvalidParam {
+                        name: "handles.nearest",
+                        reason: format!("must be finite, got {nearest:?}"),
+                    });
+                }
+                let d2 = |p: &[f64; 3]| (0..3).map(|k| (p[k] - nearest[k]).powi(2)).sum::<f64>();
+                let mut best = 0;
+                for (vi, p) in mesh.positions().iter().enumerate() {
+                    if d2(p) < d2(&mesh.positions()[best]) {
+                        best = vi;
+                    }
+                }
+                best
+            }
+        };
+        pinned.push(vi as u32);
+    }
+    let comps = Components::new(mesh);
+    let mut has_pin = vec![false; comps.count];
+    for &p in &pinned {
+        if let Some(c) = comps.vertex_component[p as usize] {
+            has_pin[c as usize] = true;
+        }
+    }
+    for (fi, f) in mesh.faces().iter().enumerate() {
+        let c = comps.face_component[fi] as usize;
+        if !has_pin[c] {
+            has_pin[c] = true;
+            pinned.push(f[0]);
+        }
+    }
+    pinned.sort_unstable();
+    pinned.dedup();
+    Ok(pinned)
+}

@@ -1,0 +1,50 @@
+//! Against the authors' program: outer iterations within 10% and final energy within 1% of the
+//! values in `shared/meshes/README.md` (lambda 0.2, reference defaults).
+
+use std::path::{Path, PathBuf};
+
+use cubist_mesh::{CleanParams, TriMesh, clean};
+use cubist_stylize::{Params, stylize};
+
+fn mesh_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/meshes"))
+}
+
+/// Reads and cleans a shared mesh, or `None` (with a note) when the directory is absent.
+fn load(name: &str) -> Option<TriMesh> {
+    let path = mesh_dir().join(name);
+    if !Path::new(&path).exists() {
+        eprintln!("skipping: {} not found", path.display());
+        return None;
+    }
+    let mesh = cubist_io::read_mesh(&path).expect("readable mesh");
+    Some(clean(&mesh, &CleanParams::default()).mesh)
+}
+
+/// Iterations within 10%.
+const ITERATION_TOL: f64 = 0.10;
+/// Final energy within 1%.
+const ENERGY_TOL: f64 = 0.01;
+
+fn check(name: &str, iterations: usize, energy: f64) {
+    let Some(mesh) = load(name) else { return };
+    let out = stylize(&mesh, &Params::default()).expect("stylizes");
+    let r = &out.report;
+    eprintln!("{name}: {r:#?}");
+    assert!(r.converged);
+    let di = (r.iterations as f64 - iterations as f64).abs() / iterations as f64;
+    let de = (r.energy - energy).abs() / energy;
+    assert!(di <= ITERATION_TOL, "{name}: {} iterations vs the reference's {iterations}", r.iterations);
+    assert!(de <= ENERGY_TOL, "{name}: energy {} vs the reference's {energy}", r.energy);
+}
+
+#[test]
+fn spot_matches_the_reference() {
+    check("spot.obj", 126, 0.5238);
+}
+
+#[test]
+#[ignore = "a few seconds in the dev profile; spot covers the default run"]
+fn bumpy_matches_the_reference() {
+    check("bumpy.obj", 178, 0.4933);
+}

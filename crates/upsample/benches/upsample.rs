@@ -1,0 +1,140 @@
+//! Upsampling 5k faces back to the 1.07M-face igea-loop-1m.ply (issue 5's benchmark).
+//!
+//! `CARGO_TARGET_DIR=/work/target-upsample cargo bench -p cubist-upsample --bench upsample`
+//!
+//! The history is made once by `cubist-decimate` and cached under the target directory
+//! (`CARGO_TARGET_TMPDIR`), keyed by the mesh's name, size and the target face count; only the
+//! upsampling is timed. Peak memory is the process's resident high-water mark (`VmHWM`) reset
+//! just before the timed runs, so it covers the history, the full mesh as read, the coarse
+//! inputs and the upsampler's own buffers.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use cubist_mesh::History;
+use cubist_upsample::{Params, TransformUpdate, upsample};
+
+const MESH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/meshes/igea-loop-1m.ply");
+const TARGET_FACES: usize = 5_000;
+/// Timed runs of the default (and of the eight-times costlier `Refit`).
+const RUNS: [usize; 2] = [5, 1];
+
+fn main() {
+    // `CUBIST_BENCH_MESH` measures another mesh (e.g. one small enough to stay in cache).
+    let mesh = std::env::var("CUBIST_BENCH_MESH").unwrap_or_else(|_| MESH.to_owned());
+    let path = Path::new(&mesh);
+    if !path.exists() {
+        eprintln!("note: {mesh} is absent; nothing to measure");
+        return;
+    }
+    let full = cubist_io::read_mesh(path).expect("read igea-loop-1m");
+    let history = cached_history(path, &full);
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let coarse = history.coarse_mesh(&full).expect("coarse mesh");
+    // A smooth non-affine deformation (the unit ball's radial map towards the unit cube), so the
+    // regularised branch of the fit is exercised as in a real stylization.
+    let centre = cubist_mesh::geometry::Aabb::of(coarse.positions()).expect("non-empty").center();
+    let deformed: Vec<[f64; 3]> = coarse
+        .positions()
+        .iter()
+        .map(|p| {
+            let d = [p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]];
+            let l2 = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let linf = d[0].abs().max(d[1].abs()).max(d[2].abs());
+            let s = if linf > 0.0 { 0.5 + 0.5 * l2 / linf } else { 1.0 };
+            [centre[0] + s * d[0], centre[1] + s * d[1], centre[2] + s * d[2]]
+        })
+        .collect();
+    println!(
+        "{stem}: {} -> {} faces, {} splits, history {:.1} MB",
+        coarse.n_faces(),
+        full.n_faces(),
+        history.len(),
+        history_bytes(&history) as f64 / 1e6
+    );
+    for (transform, runs) in [TransformUpdate::Kept, TransformUpdate::Refit].into_iter().zip(RUNS) {
+        let params = Params { transform, ..Params::default() };
+        reset_peak_memory();
+        let mut times = Vec::with_capacity(runs);
+        let mut cpu_times = Vec::with_capacity(runs);
+        let mut report = None;
+        for _ in 0..runs {
+            let (t0, c0) = (Instant::now(), cpu_seconds());
+            let out = upsample(&history, &coarse, &deformed, &params, &mut |_, _| {}).expect("upsample");
+            times.push(t0.elapsed().as_secs_f64());
+            cpu_times.push(cpu_seconds() - c0);
+            report = Some(out.report);
+        }
+        times.sort_by(f64::total_cmp);
+        cpu_times.sort_by(f64::total_cmp);
+        let report = report.expect("at least one run");
+        println!(
+            "{transform:?}: wall min {:.3} s, median {:.3} s; cpu min {:.3} s over {runs} runs; \
+             peak RSS {:.0} MB (upsampler buffers {:.0} MB); {} fits, {} regularised, {} degenerate",
+            times[0],
+            times[runs / 2],
+            cpu_times[0],
+            peak_memory_mb(),
+            report.working_bytes as f64 / 1e6,
+            report.n_fits,
+            report.n_regularized,
+            report.n_degenerate,
+        );
+    }
+}
+
+fn cached_history(path: &Path, full: &cubist_mesh::TriMesh) -> History {
+    let len = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let cache: PathBuf =
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{stem}-{len}-{TARGET_FACES}.cubhist"));
+    if let Ok(bytes) = std::fs::read(&cache) {
+        match History::from_bytes(&bytes) {
+            Ok(h) if h.n_full_vertices() == full.n_vertices() && h.n_full_faces() == full.n_faces() => {
+                return h;
+            }
+            _ => eprintln!("note: stale history cache {}; decimating again", cache.display()),
+        }
+    }
+    let t0 = Instant::now();
+    let params = cubist_decimate::Params::to_faces(TARGET_FACES);
+    let dec = cubist_decimate::decimate(full, &params, &mut |_, _| {}).expect("decimate");
+    eprintln!("decimated in {:.1} s; caching {}", t0.elapsed().as_secs_f64(), cache.display());
+    let mut bytes = Vec::new();
+    dec.history.write_to(&mut bytes).expect("serialise history");
+    if let Err(e) = std::fs::write(&cache, bytes) {
+        eprintln!("note: could not cache the history: {e}");
+    }
+    dec.history
+}
+
+fn history_bytes(h: &History) -> usize {
+    let removed: usize = (0..h.len()).map(|i| h.removed_faces(i).len()).sum();
+    let renamed: usize = (0..h.len()).map(|i| h.renamed_corners(i).len()).sum();
+    h.len() * (std::mem::size_of::<cubist_mesh::Collapse>() + 8) + removed * 16 + renamed * 4
+}
+
+/// User plus system CPU time of this process (`/proc/self/stat`, in clock ticks of 10 ms), which
+/// stays meaningful when other jobs share the cores.
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Resets the kernel's resident-set high-water mark (Linux `clear_refs` value 5).
+fn reset_peak_memory() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+fn peak_memory_mb() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}

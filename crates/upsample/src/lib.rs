@@ -1,0 +1,53 @@
+//! Affine progressive-mesh upsampling: carries a deformation of the coarse mesh (the stylized
+//! decimated scan) back to every vertex of the full scan, with the scan's own connectivity.
+//!
+//! After J. Manson and S. Schaefer, *Hierarchical Deformation of Locally Rigid Meshes*,
+//! Computer Graphics Forum 30(8), 2011 [MS11], on the progressive mesh of H. Hoppe,
+//! *Progressive Meshes*, SIGGRAPH 1996 [H96]; algorithms.md section 3.
+//!
+//! # Where it sits
+//! `decimate` records a [`cubist_mesh::History`] while collapsing the scan to a few thousand
+//! faces; `stylize` deforms that coarse mesh; [`upsample`] undoes the collapses, last to first,
+//! as vertex splits. Each split of `s` into `(s, t)` fits the affine map that best sends the
+//! stencil (`s` and its one-ring at the coarser level) from rest to deformed positions and
+//! places both halves of the split with it. The output has the full mesh's faces and vertex
+//! order.
+//!
+//! # Choices (see [`Params`])
+//! - Regularisation: the fit is plain least squares in every direction the stencil spans
+//!   (thickness at least `sqrt(tau)` of its extent); a thinner direction is pulled towards the
+//!   split vertex's own map, inherited from the coarser fit that placed it. The prior is
+//!   itself a fitted map, so an affine deformation is reproduced exactly at every level, and
+//!   the pull vanishes smoothly at the threshold. A rotation prior (Procrustes) would bias
+//!   every non-rigid affine map; see the `fit` module.
+//! - A vertex keeps the map and position its split gave it ([`TransformUpdate::Kept`]);
+//!   refitting the neighbours after each split ([`TransformUpdate::Refit`]) smooths creases.
+//!
+//! # Cost
+//! O(history) time with one small fit per split and no allocation during the replay; memory is
+//! two position buffers, the face buffer, one 3x3 map per vertex and the per-level adjacency
+//! ([`Report::working_bytes`]).
+//!
+//! ```
+//! use cubist_mesh::{History, shapes};
+//! use cubist_upsample::{Params, upsample};
+//!
+//! // With no collapses the coarse mesh is the full mesh; an affine map of it comes back as is.
+//! let full = shapes::icosphere(2);
+//! let history = History::new(full.n_vertices(), full.n_faces());
+//! let deformed: Vec<[f64; 3]> =
+//!     full.positions().iter().map(|p| [2.0 * p[0] + p[1], p[1], 0.5 * p[2] + 1.0]).collect();
+//! let out = upsample(&history, &full, &deformed, &Params::default(), &mut |_, _| {}).unwrap();
+//! assert_eq!(out.positions, deformed);
+//! assert_eq!(out.faces, full.faces());
+//! ```
+
+mod adjacency;
+mod error;
+mod fit;
+mod params;
+mod upsample;
+
+pub use error::Error;
+pub use params::{Params, TransformUpdate};
+pub use upsample::{Report, Upsampled, upsample};
