@@ -161,7 +161,8 @@ def run_case(spec, cubist, work):
     inp = quality(src)
     results = []
     for name, wall, cpu, path in rows:
-        got = load(path).current_mesh().face_number()
+        loaded = load(path)
+        got = loaded.current_mesh().face_number()
         (fm, fx), (cm, cx) = hausdorff(src, path, max(n_faces, 100_000))
         q = quality(path)
         results.append((name, wall, cpu, got, fm, fx, cm, cx, q))

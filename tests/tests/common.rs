@@ -1,4 +1,6 @@
 //! Shared helpers for the end-to-end tests (included with `mod common;`).
+// End-to-end test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used)]
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};

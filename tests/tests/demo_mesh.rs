@@ -1,4 +1,6 @@
 //! The shipped demo mesh is exactly the procedural pebble, so it can always be regenerated.
+// End-to-end test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used)]
 
 #[test]
 fn data_pebble_is_the_procedural_pebble_bit_for_bit() {

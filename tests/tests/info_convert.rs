@@ -1,4 +1,6 @@
 //! `cubist info` and `cubist convert`, driven as a process.
+// End-to-end test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used)]
 
 mod common;
 

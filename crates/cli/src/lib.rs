@@ -31,8 +31,18 @@ enum Command {
     Convert(commands::convert::Args),
     /// Quadric edge-collapse decimation, recording every collapse for upsampling.
     Decimate(commands::decimate::Args),
+    /// Cubic stylization of a whole mesh at its own resolution.
+    Stylize(commands::stylize::Args),
+    /// Carry a deformed coarse mesh back to full resolution by affine vertex splits.
+    Upsample(commands::upsample::Args),
     /// Draw a flat-shaded PNG preview of a mesh from a named view.
     Render(commands::render::Args),
+    /// Run a TOML pipeline (load, clean, decimate, stylize, upsample, write) with cached stages.
+    Run(commands::run::Args),
+    /// Run a parameter sweep and write cold and warm timings per stage (CSV, JSON, SVG).
+    Study(commands::study::Args),
+    /// Inspect and prune the pipeline cache: ls, clear, gc.
+    Cache(commands::cache::Args),
 }
 
 /// Parses the process arguments, runs the subcommand, prints errors with their cause chain.
@@ -43,7 +53,12 @@ pub fn main() -> std::process::ExitCode {
         Command::Info(args) => commands::info::run(args, &ctx),
         Command::Convert(args) => commands::convert::run(args, &ctx),
         Command::Decimate(args) => commands::decimate::run(args, &ctx),
+        Command::Stylize(args) => commands::stylize::run(args, &ctx),
+        Command::Upsample(args) => commands::upsample::run(args, &ctx),
         Command::Render(args) => commands::render::run(args, &ctx),
+        Command::Run(args) => commands::run::run(args, &ctx),
+        Command::Study(args) => commands::study::run(args, &ctx),
+        Command::Cache(args) => commands::cache::run(args, &ctx),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

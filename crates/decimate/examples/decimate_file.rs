@@ -14,7 +14,7 @@ use cubist_decimate::{Params, decimate};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let usage = "usage: decimate_file IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary]";
+    let usage = "usage: decimate_file IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary] [--max-normal-turn-deg D] [--min-quality Q] [--boundary-weight W] [--no-optimal-placement]";
     let input = PathBuf::from(args.next().ok_or(usage)?);
     let output = PathBuf::from(args.next().ok_or(usage)?);
     let mut params = Params::default();
@@ -27,6 +27,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--max-error" => params.max_error_rel = Some(value()?.parse()?),
             "--history" => history_path = Some(PathBuf::from(value()?)),
             "--lock-boundary" => params.lock_boundary = true,
+            "--max-normal-turn-deg" => params.max_normal_turn_deg = value()?.parse()?,
+            "--min-quality" => params.min_quality = value()?.parse()?,
+            "--boundary-weight" => params.boundary_weight = value()?.parse()?,
+            "--no-optimal-placement" => params.optimal_placement = false,
             _ => return Err(format!("unknown argument {flag}\n{usage}").into()),
         }
     }
@@ -40,7 +44,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let file = std::io::BufWriter::new(std::fs::File::create(&path)?);
         out.history.write_to(file)?;
     }
-    let line = serde_json::json!({ "decimate_seconds": seconds, "decimate_cpu_seconds": cpu, "report": out.report });
+    let line =
+        serde_json::json!({ "decimate_seconds": seconds, "decimate_cpu_seconds": cpu, "report": out.report });
     println!("{line}");
     Ok(())
 }

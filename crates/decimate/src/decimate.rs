@@ -24,6 +24,7 @@ use crate::adjacency::Adjacency;
 use crate::guards::{self, FaceCheck, Guard, Marks};
 use crate::quadric::Quadric;
 use crate::queue::{Candidate, Queue};
+use crate::vertex::Vertex;
 use crate::{Error, Params, Rejections, Report, StopReason};
 
 /// Grid of the normalised frame, in bounding-box diagonals (see the module doc). `2^-40` is
@@ -75,20 +76,14 @@ struct Plan {
 
 /// The mesh being decimated, in full numbering, and everything the loop needs.
 struct State {
-    /// Normalised positions.
-    pos: Vec<Vec3>,
+    /// Per-vertex working data, one cache-line pair per vertex.
+    verts: Vec<Vertex>,
     /// Positions in the input's units.
     out: Vec<Vec3>,
     faces: Vec<[u32; 3]>,
     face_alive: Vec<bool>,
     vertex_alive: Vec<bool>,
     version: Vec<u32>,
-    quadrics: Vec<Quadric>,
-    boundary: Vec<bool>,
-    /// Boundary vertices pinned by `lock_boundary`.
-    pinned: Vec<bool>,
-    /// Vertices never collapsed (non-manifold surroundings).
-    locked: Vec<bool>,
     adj: Adjacency,
     marks: Marks,
     optimal_placement: bool,
@@ -127,7 +122,7 @@ pub fn decimate(
     let target = params.target_face_count(n_faces);
     let planned = n_faces.saturating_sub(target).div_ceil(2);
     let mut state = State::new(mesh, params);
-    let locked_vertices = state.locked.iter().filter(|&&l| l).count();
+    let locked_vertices = state.verts.iter().filter(|v| v.locked).count();
     let mut history = History::new(mesh.n_vertices(), n_faces);
     let mut rejected = Rejections::default();
     let mut faces_alive = n_faces;
@@ -146,7 +141,7 @@ pub fn decimate(
                 Ok((kept, removed, plan)) => {
                     faces_alive -= state.collapse(kept, removed, &plan, &mut history);
                     state.requeue_around(kept, &mut queue);
-                    if history.len() % PROGRESS_EVERY == 0 {
+                    if history.len().is_multiple_of(PROGRESS_EVERY) {
                         progress(history.len(), planned);
                     }
                 }
@@ -293,21 +288,26 @@ impl State {
                 }
             }
         }
-        let pinned = if params.lock_boundary { boundary.clone() } else { vec![false; n] };
+        let verts = (0..n)
+            .map(|v| Vertex {
+                q: quadrics[v],
+                pos: pos[v],
+                mark: 0,
+                locked: locked[v],
+                pinned: params.lock_boundary && boundary[v],
+                boundary: boundary[v],
+            })
+            .collect();
         let turn = params.max_normal_turn_deg.to_radians().cos();
         Self {
             out: mesh.positions().to_vec(),
-            pos,
+            verts,
             face_alive: vec![true; faces.len()],
             faces,
             vertex_alive: vec![true; n],
             version: vec![0; n],
-            quadrics,
-            boundary,
-            pinned,
-            locked,
             adj,
-            marks: Marks::new(n),
+            marks: Marks::default(),
             optimal_placement: params.optimal_placement,
             face_check: FaceCheck { cos_max_turn: turn, min_quality: params.min_quality },
             max_error2: params.max_error_rel.map_or(f64::INFINITY, |e| e * e),
@@ -323,17 +323,17 @@ impl State {
     /// One candidate per collapsible edge of the current mesh, from its smaller endpoint.
     fn initial_queue(&mut self, mut buffer: Vec<Candidate>) -> Queue {
         buffer.clear();
-        for v in 0..self.pos.len() as u32 {
-            if self.locked[v as usize] || !self.vertex_alive[v as usize] {
+        for v in 0..self.verts.len() as u32 {
+            if self.verts[v as usize].locked || !self.vertex_alive[v as usize] {
                 continue;
             }
             self.collect_neighbours(v);
             for i in 0..self.neighbours.len() {
                 let u = self.neighbours[i];
-                if u > v {
-                    if let Some(c) = self.candidate(v, u) {
-                        buffer.push(c);
-                    }
+                if u > v
+                    && let Some(c) = self.candidate(v, u)
+                {
+                    buffer.push(c);
                 }
             }
         }
@@ -343,10 +343,10 @@ impl State {
     /// The distinct neighbours of `v`, into `self.neighbours`, in fan order.
     fn collect_neighbours(&mut self, v: u32) {
         self.neighbours.clear();
-        self.marks.clear();
+        self.marks.clear(&mut self.verts);
         for &fi in self.adj.faces_of(v as usize) {
             for &u in &self.faces[fi as usize] {
-                if u != v && self.marks.insert(u) {
+                if u != v && self.marks.insert(&mut self.verts, u) {
                     self.neighbours.push(u);
                 }
             }
@@ -357,7 +357,7 @@ impl State {
     #[inline]
     fn candidate(&self, v: u32, u: u32) -> Option<Candidate> {
         let (a, b) = if v < u { (v, u) } else { (u, v) };
-        if self.locked[a as usize] || self.locked[b as usize] {
+        if self.verts[a as usize].locked || self.verts[b as usize].locked {
             return None;
         }
         let plan = self.plan(a, b)?;
@@ -379,15 +379,15 @@ impl State {
     #[inline]
     fn plan(&self, a: u32, b: u32) -> Option<Plan> {
         let (ai, bi) = (a as usize, b as usize);
-        let q = self.quadrics[ai].sum(&self.quadrics[bi]);
-        let placement = match (self.pinned[ai], self.pinned[bi]) {
+        let q = self.verts[ai].q.sum(&self.verts[bi].q);
+        let placement = match (self.verts[ai].pinned, self.verts[bi].pinned) {
             (true, true) => return None,
             (true, false) => Placement::A,
             (false, true) => Placement::B,
             (false, false) => match self.optimal_placement.then(|| q.minimizer()).flatten() {
                 Some(p) => Placement::Optimal(p),
                 None => {
-                    let (pa, pb) = (self.pos[ai], self.pos[bi]);
+                    let (pa, pb) = (self.verts[ai].pos, self.verts[bi].pos);
                     let mid = scale(add(pa, pb), 0.5);
                     let (ca, cb, cm) = (q.eval(pa), q.eval(pb), q.eval(mid));
                     // Ties go to the midpoint, then `a`: on a flat patch every choice costs 0
@@ -403,9 +403,9 @@ impl State {
             },
         };
         let position = match placement {
-            Placement::A => self.pos[ai],
-            Placement::B => self.pos[bi],
-            Placement::Mid => scale(add(self.pos[ai], self.pos[bi]), 0.5),
+            Placement::A => self.verts[ai].pos,
+            Placement::B => self.verts[bi].pos,
+            Placement::Mid => scale(add(self.verts[ai].pos, self.verts[bi].pos), 0.5),
             Placement::Optimal(p) => p,
         };
         Some(Plan { placement, position, cost: q.eval(position), quadric: q })
@@ -415,20 +415,16 @@ impl State {
     /// removed, and the plan.
     fn evaluate(&mut self, a: u32, b: u32) -> Result<(u32, u32, Plan), Guard> {
         let (ai, bi) = (a as usize, b as usize);
-        let n_shared = self
-            .adj
-            .faces_of(ai)
-            .iter()
-            .filter(|&&fi| self.faces[fi as usize].contains(&b))
-            .count();
-        if guards::is_boundary_bridge(n_shared, self.boundary[ai], self.boundary[bi]) {
+        let n_shared =
+            self.adj.faces_of(ai).iter().filter(|&&fi| self.faces[fi as usize].contains(&b)).count();
+        if guards::is_boundary_bridge(n_shared, self.verts[ai].boundary, self.verts[bi].boundary) {
             return Err(Guard::BoundaryBridge);
         }
         let (deg_a, deg_b) = (self.adj.degree(ai), self.adj.degree(bi));
         if guards::closes_tetrahedron(deg_a, deg_b, n_shared) {
             return Err(Guard::Tetrahedron);
         }
-        if !guards::link_condition(&self.adj, &self.faces, &mut self.marks, a, b, n_shared) {
+        if !guards::link_condition(&self.adj, &self.faces, &mut self.verts, &mut self.marks, a, b, n_shared) {
             return Err(Guard::Link);
         }
         let Some(plan) = self.plan(a, b) else { return Err(Guard::ErrorLimit) };
@@ -443,14 +439,14 @@ impl State {
                 if f.contains(&other) {
                     continue;
                 }
-                let before = f.map(|c| self.pos[c as usize]);
-                let after = f.map(|c| if c == v { plan.position } else { self.pos[c as usize] });
+                let before = f.map(|c| self.verts[c as usize].pos);
+                let after = f.map(|c| if c == v { plan.position } else { self.verts[c as usize].pos });
                 self.face_check.check(before, after)?;
             }
         }
         // Keep the endpoint with the larger fan (fewer corners to rename), a pinned one
         // always; ties keep the smaller index.
-        let keep_a = match (self.pinned[ai], self.pinned[bi]) {
+        let keep_a = match (self.verts[ai].pinned, self.verts[bi].pinned) {
             (true, _) => true,
             (_, true) => false,
             _ => deg_a >= deg_b,
@@ -504,9 +500,9 @@ impl State {
         };
         history.push(record, &self.removed_faces, &self.renamed);
         self.out[ki] = new_out;
-        self.pos[ki] = plan.position;
-        self.quadrics[ki] = plan.quadric;
-        self.boundary[ki] |= self.boundary[ri];
+        self.verts[ki].pos = plan.position;
+        self.verts[ki].q = plan.quadric;
+        self.verts[ki].boundary |= self.verts[ri].boundary;
         self.vertex_alive[ri] = false;
         self.version[ki] += 1;
         self.version[ri] += 1;
@@ -521,7 +517,8 @@ impl State {
         // loads were half of the planning time on the million-face mesh).
         let mut touch = 0.0;
         for &u in &self.neighbours {
-            touch += self.quadrics[u as usize].m[0] + self.quadrics[u as usize].m[9] + self.pos[u as usize][0];
+            let w = &self.verts[u as usize];
+            touch += w.q.m[0] + w.pos[0];
         }
         std::hint::black_box(touch);
         for i in 0..self.neighbours.len() {

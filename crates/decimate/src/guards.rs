@@ -5,6 +5,7 @@
 use cubist_mesh::math::{Vec3, cross, dot, sub};
 
 use crate::adjacency::Adjacency;
+use crate::vertex::Vertex;
 
 /// A guard that refused a collapse.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -23,26 +24,21 @@ pub enum Guard {
     ErrorLimit,
 }
 
-/// Marks for neighbour-set tests without clearing: a vertex is marked when its entry equals
-/// the current stamp, and starting a new set is one increment.
-#[derive(Debug, Clone)]
+/// Marks for neighbour-set tests without clearing, kept in each [`Vertex`]'s `mark` (next to
+/// the data the same test reads): a vertex is marked when its mark equals the current stamp,
+/// and starting a new set is one increment.
+#[derive(Debug, Clone, Default)]
 pub struct Marks {
-    mark: Vec<u32>,
     stamp: u32,
 }
 
 impl Marks {
-    /// Marks over `n` vertices, all clear.
-    pub fn new(n: usize) -> Self {
-        Self { mark: vec![0; n], stamp: 0 }
-    }
-
     /// Starts a new set (clears every mark in O(1)); takes two stamps so that [`Marks::promote`]
     /// has a second level.
     #[inline]
-    pub fn clear(&mut self) {
+    pub fn clear(&mut self, verts: &mut [Vertex]) {
         if self.stamp >= u32::MAX - 2 {
-            self.mark.fill(0);
+            verts.iter_mut().for_each(|v| v.mark = 0);
             self.stamp = 0;
         }
         self.stamp += 2;
@@ -50,8 +46,8 @@ impl Marks {
 
     /// Marks `v`; returns whether it was unmarked.
     #[inline]
-    pub fn insert(&mut self, v: u32) -> bool {
-        let m = &mut self.mark[v as usize];
+    pub fn insert(&mut self, verts: &mut [Vertex], v: u32) -> bool {
+        let m = &mut verts[v as usize].mark;
         let fresh = *m != self.stamp && *m != self.stamp + 1;
         if fresh {
             *m = self.stamp;
@@ -61,8 +57,8 @@ impl Marks {
 
     /// Moves a marked `v` to the second level; returns whether it was on the first.
     #[inline]
-    pub fn promote(&mut self, v: u32) -> bool {
-        let m = &mut self.mark[v as usize];
+    pub fn promote(&mut self, verts: &mut [Vertex], v: u32) -> bool {
+        let m = &mut verts[v as usize].mark;
         let first = *m == self.stamp;
         if first {
             *m = self.stamp + 1;
@@ -82,23 +78,24 @@ impl Marks {
 pub fn link_condition(
     adj: &Adjacency,
     faces: &[[u32; 3]],
+    verts: &mut [Vertex],
     marks: &mut Marks,
     a: u32,
     b: u32,
     n_shared: usize,
 ) -> bool {
-    marks.clear();
+    marks.clear(verts);
     for &fi in adj.faces_of(a as usize) {
         for &v in &faces[fi as usize] {
             if v != a && v != b {
-                marks.insert(v);
+                marks.insert(verts, v);
             }
         }
     }
     let mut common = 0;
     for &fi in adj.faces_of(b as usize) {
         for &v in &faces[fi as usize] {
-            if v != a && v != b && marks.promote(v) {
+            if v != a && v != b && marks.promote(verts, v) {
                 common += 1;
             }
         }
@@ -163,7 +160,7 @@ impl FaceCheck {
         let n0 = normal(before[0], before[1], before[2]);
         let n1 = normal(after[0], after[1], after[2]);
         let (l0, l1) = (dot(n0, n0), dot(n1, n1));
-        if !(l1 > 0.0) {
+        if l1.is_nan() || l1 <= 0.0 {
             return Err(Guard::Sliver);
         }
         if l0 > 0.0 && dot(n0, n1) < self.cos_max_turn * (l0 * l1).sqrt() {

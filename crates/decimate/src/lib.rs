@@ -43,6 +43,7 @@ mod params;
 pub mod quadric;
 mod queue;
 mod report;
+mod vertex;
 
 pub use decimate::{Decimated, decimate};
 pub use error::Error;

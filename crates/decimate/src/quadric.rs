@@ -93,7 +93,7 @@ impl Quadric {
         let m = &self.m;
         let (a00, a01, a02, a11, a12, a22) = (m[0], m[1], m[2], m[4], m[5], m[7]);
         let scale = (a00 + a11 + a22) / 3.0;
-        if !(scale > 0.0) {
+        if scale.is_nan() || scale <= 0.0 {
             return None;
         }
         // Cofactors of the symmetric matrix.
@@ -104,7 +104,7 @@ impl Quadric {
         let c12 = a01 * a02 - a00 * a12;
         let c22 = a00 * a11 - a01 * a01;
         let det = a00 * c00 + a01 * c01 + a02 * c02;
-        if !(det.abs() > DET_REL * scale * scale * scale) {
+        if det.is_nan() || det.abs() <= DET_REL * scale * scale * scale {
             return None;
         }
         let (b0, b1, b2) = (-m[3], -m[6], -m[8]);

@@ -6,8 +6,8 @@
 use std::path::{Path, PathBuf};
 
 use cubist_decimate::{Decimated, Params, StopReason, decimate};
-use cubist_mesh::math::{cross, dot, sub};
 use cubist_mesh::history::Level;
+use cubist_mesh::math::{cross, dot, sub};
 use cubist_mesh::{CleanParams, History, Topology, TriMesh, VertexFaces, clean};
 
 const MESHES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/meshes");
@@ -34,11 +34,12 @@ fn load_clean(path: &Path) -> TriMesh {
 }
 
 fn run(mesh: &TriMesh, params: &Params) -> Decimated {
-    decimate(mesh, params, &mut |_, _| {}).unwrap()
+    decimate(mesh, params, &mut |_, _| {}).expect("decimation runs")
 }
 
 fn scaled(mesh: &TriMesh, s: f64) -> TriMesh {
-    mesh.with_positions(mesh.positions().iter().map(|p| p.map(|x| x * s)).collect()).unwrap()
+    mesh.with_positions(mesh.positions().iter().map(|p| p.map(|x| x * s)).collect())
+        .expect("same vertex count")
 }
 
 /// Replays `h` from `full` one collapse at a time and checks, independently of the decimator's
@@ -48,7 +49,7 @@ fn check_every_step(full: &TriMesh, h: &History, params: &Params) {
     let cos_max = params.max_normal_turn_deg.to_radians().cos() - 1e-6;
     let vf = VertexFaces::new(full);
     let mut around: Vec<Vec<u32>> = (0..full.n_vertices()).map(|v| vf.faces_of(v).to_vec()).collect();
-    let mut level = Level::full(h, full).unwrap();
+    let mut level = Level::full(h, full).expect("history fits the mesh");
     let normal = |l: &Level, fi: u32| {
         let f = l.faces()[fi as usize].map(|c| l.positions()[c as usize]);
         let n = cross(sub(f[1], f[0]), sub(f[2], f[0]));

@@ -43,7 +43,8 @@ fn error_limit_bounds_every_collapse() {
 #[test]
 fn a_flat_grid_decimates_with_its_boundary_kept() {
     let mesh = shapes::grid(30, 20, 0.1);
-    let out = decimate(&mesh, &Params { target_ratio: Some(0.1), ..Params::default() }, &mut |_, _| {}).unwrap();
+    let out =
+        decimate(&mesh, &Params { target_ratio: Some(0.1), ..Params::default() }, &mut |_, _| {}).unwrap();
     assert_eq!(out.report.stop, StopReason::TargetReached);
     let t = Topology::new(&out.coarse);
     assert_eq!(t.boundary_loops, 1);
@@ -52,7 +53,10 @@ fn a_flat_grid_decimates_with_its_boundary_kept() {
     assert!(out.report.max_error_rel < 1e-9);
     for corner in [[0.0, 0.0], [3.0, 0.0], [0.0, 2.0], [3.0, 2.0]] {
         assert!(
-            out.coarse.positions().iter().any(|p| (p[0] - corner[0]).abs() < 1e-9 && (p[1] - corner[1]).abs() < 1e-9),
+            out.coarse
+                .positions()
+                .iter()
+                .any(|p| (p[0] - corner[0]).abs() < 1e-9 && (p[1] - corner[1]).abs() < 1e-9),
             "corner {corner:?} lost"
         );
     }

@@ -18,9 +18,17 @@
 //! lists, in binary; two characters per property in ascii), and `count * size` must fit in what
 //! is left. A header claiming billions of faces therefore fails at once, naming the element and
 //! how many could fit, instead of reserving gigabytes. Buffers are then reserved only for what
-//! the file can hold. Reading uses ply-rs-bw's typed [`PropertyAccess`] records (one small
-//! record per element, straight into the flat buffers), roughly ten times faster than its
-//! generic `DefaultElement` maps.
+//! the file can hold.
+//!
+//! # Who decodes what
+//! ply-rs-bw parses every header and every ascii payload, through typed [`PropertyAccess`]
+//! records (one small record per element, straight into the flat buffers; its generic
+//! `DefaultElement` maps are about ten times slower). Binary payloads are decoded directly
+//! from the layout ply-rs-bw parsed (`BinaryLayout`): on the million-face benchmark mesh the
+//! typed records cost about 35x the CPU time of a plain `fs::read` of the file here, against a
+//! budget of 10x; the direct decoder reads it in about 8x. [`read_ply_reference`] keeps the
+//! typed path for binary too, and the tests check both agree on every fixture and on every
+//! mutated file of the property test.
 
 use std::io::{Cursor, ErrorKind, Write};
 
@@ -61,7 +69,7 @@ pub fn read_ply(bytes: &[u8], name: &str) -> Result<TriMesh, Error> {
 }
 
 /// [`read_ply`] with ply-rs-bw's typed element readers for binary payloads too, instead of
-/// the direct decoder. The same result, about three times slower; kept as the reference the
+/// the direct decoder. The same result, about five times slower; kept as the reference the
 /// direct decoder is tested against and measured beside in the benchmark.
 ///
 /// # Errors
@@ -197,9 +205,11 @@ fn fan(corners: &[i64], n_vertices: usize, faces: &mut Vec<[u32; 3]>) -> Result<
 /// Within a run `s`, triangle `k` is `(s[k], s[k+1], s[k+2])` for even `k` and
 /// `(s[k+1], s[k], s[k+2])` for odd `k`, so all triangles share the first one's winding.
 /// Triangles with a repeated index are skipped: strip encoders emit them to turn corners or join
-/// runs without a restart, and they have zero area by construction (for igea.ply this is what
-/// separates the 268,686 triangles the strip encodes from the faces of the surface; see the
-/// crate's tests). Runs shorter than three indices encode nothing.
+/// runs without a restart, and they have zero area by construction. Runs shorter than three
+/// indices encode nothing. Every index, `-1` aside, must be a vertex, also in such runs.
+///
+/// igea.ply's single strip (373,830 indices, 35,048 restarts) decodes to 268,686 triangles,
+/// none degenerate, with one consistent orientation (`tests/real_meshes.rs`).
 pub fn decode_strip(strip: &[i64], n_vertices: usize, faces: &mut Vec<[u32; 3]>) -> Result<(), Problem> {
     // Every index must be valid, also in runs too short to make a triangle.
     for &index in strip {

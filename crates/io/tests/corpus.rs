@@ -1,6 +1,9 @@
 //! Hand-made broken files (`tests/corpus/`): each must fail with a message naming the file, the
 //! line or element, and the problem.
 
+// Helpers outside `#[test]` functions panic on broken fixtures on purpose.
+#![allow(clippy::unwrap_used)]
+
 use std::path::Path;
 
 use cubist_io::read_mesh;

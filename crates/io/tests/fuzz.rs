@@ -2,6 +2,9 @@
 //! every reader: the only allowed outcomes are `Ok` and `Err`, never a panic. Seeded, so a run
 //! is reproducible; 400 cases keep it to about a second.
 
+// Helpers outside `#[test]` functions panic on broken fixtures on purpose.
+#![allow(clippy::unwrap_used)]
+
 use cubist_io::{Format, PlyEncoding, StlEncoding, WriteOptions};
 use cubist_mesh::TriMesh;
 use proptest::prelude::*;

@@ -1,5 +1,8 @@
 //! Cross-checks against independent readers: tobj for OBJ, stl_io for STL.
 
+// Helpers outside `#[test]` functions panic on broken fixtures on purpose.
+#![allow(clippy::unwrap_used)]
+
 use std::path::Path;
 
 use cubist_io::{StlEncoding, read_mesh, stl};

@@ -1,6 +1,9 @@
 //! PLY layouts other writers produce: every scalar type for coordinates and list counts and
 //! indices, both list names, extra elements and properties, strips, all three encodings.
 
+// Helpers outside `#[test]` functions panic on broken fixtures on purpose.
+#![allow(clippy::unwrap_used)]
+
 use cubist_io::ply::{read_ply, read_ply_reference};
 
 /// Encodes a number of the named PLY type in binary.
@@ -112,4 +115,49 @@ fn tristrips_with_restarts_and_ascii() {
                 0 0 0\n1 0 0\n0 1 0\n1 1 0\n2 2 0\n7 0 1 2 3 -1 2 4\n";
     let mesh = read_ply(text.as_bytes(), "s.ply").unwrap();
     assert_eq!(mesh.faces(), &[[0, 1, 2], [2, 1, 3]]);
+}
+
+/// The fast path for faces that are only a `uchar`-counted `int`/`uint` list: polygons,
+/// both byte orders, and an out-of-range index, against ply-rs-bw's typed records.
+#[test]
+fn simple_face_layout_fast_path() {
+    for (format, index, big_endian) in
+        [("binary_little_endian", "int", false), ("binary_big_endian", "uint", true)]
+    {
+        for bad in [false, true] {
+            let mut out = format!(
+                "ply\nformat {format} 1.0\nelement vertex 4\nproperty double x\nproperty double y\n\
+                 property double z\nelement face 2\nproperty list uchar {index} vertex_indices\nend_header\n"
+            )
+            .into_bytes();
+            // Face 1 starts after the header, four vertices of 24 bytes and the quad's 17.
+            let face1_byte = out.len() + 4 * 24 + 17;
+            for p in POSITIONS {
+                for c in p {
+                    encode("double", c, big_endian, &mut out);
+                }
+            }
+            let last = if bad { 4.0 } else { 3.0 };
+            for face in [&[0.0, 1.0, 2.0, 3.0][..], &[0.0, 2.0, last][..]] {
+                encode("uchar", face.len() as f64, big_endian, &mut out);
+                for &i in face {
+                    encode(index, i, big_endian, &mut out);
+                }
+            }
+            let direct = read_ply(&out, "f.ply");
+            let reference = read_ply_reference(&out, "f.ply");
+            if bad {
+                let message = direct.unwrap_err().to_string();
+                let expected = format!(
+                    "f.ply: face 1 (byte {face1_byte}): face index 4 out of range (file has 4 vertices)"
+                );
+                assert_eq!(message, expected);
+                assert_eq!(reference.unwrap_err().to_string(), message);
+            } else {
+                let mesh = direct.unwrap();
+                assert_eq!(mesh.faces(), &[[0, 1, 2], [0, 2, 3], [0, 2, 3]]);
+                assert_eq!(reference.unwrap(), mesh);
+            }
+        }
+    }
 }

@@ -3,6 +3,9 @@
 //! The folder lives beside the repository (`../shared/meshes`); a fresh clone has none, so each
 //! test prints a note and passes when it is absent.
 
+// Helpers outside `#[test]` functions panic on broken fixtures on purpose.
+#![allow(clippy::unwrap_used)]
+
 use std::path::{Path, PathBuf};
 
 use cubist_io::{Format, WriteOptions, read_mesh, write_mesh};

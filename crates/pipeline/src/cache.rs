@@ -185,7 +185,11 @@ impl Cache {
             .map_err(io_err(&dir, "create a temporary file in"))?;
         let header = header(slot, key, payload);
         tmp.write_all(&header).and_then(|()| tmp.write_all(payload)).map_err(io_err(tmp.path(), "write"))?;
-        tmp.persist(&path).map_err(|e| crate::Error::Io { path: path.clone(), action: "rename into", source: e.error })?;
+        tmp.persist(&path).map_err(|e| crate::Error::Io {
+            path: path.clone(),
+            action: "rename into",
+            source: e.error,
+        })?;
         Ok(())
     }
 
@@ -269,7 +273,11 @@ impl Cache {
                 continue;
             }
             if fs::remove_file(&e.path).is_ok() {
-                if e.problem.is_some() { r.other_files += 1 } else { r.entries += 1 }
+                if e.problem.is_some() {
+                    r.other_files += 1
+                } else {
+                    r.entries += 1
+                }
                 r.bytes += e.bytes;
             }
         }
@@ -290,7 +298,9 @@ impl Cache {
         for e in self.list(false)? {
             let stale_tmp = e.problem.as_deref() == Some("temporary file of an unfinished write")
                 && e.age_s > TMP_GRACE.as_secs_f64();
-            let broken = e.problem.is_some() && !e.path.file_name().is_some_and(|n| n.to_string_lossy().starts_with(TMP_PREFIX)) && e.problem.as_deref() != Some("not a cache entry name");
+            let broken = e.problem.is_some()
+                && !e.path.file_name().is_some_and(|n| n.to_string_lossy().starts_with(TMP_PREFIX))
+                && e.problem.as_deref() != Some("not a cache entry name");
             if stale_tmp || broken {
                 if fs::remove_file(&e.path).is_ok() {
                     r.other_files += 1;
@@ -454,14 +464,15 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let cache = Cache::new(dir.path());
         for i in 0..4u8 {
-            cache.write(Stage::Decimate.slot(), &Key([i; 32]), &vec![i; 100]).unwrap();
+            cache.write(Stage::Decimate.slot(), &Key([i; 32]), &[i; 100]).unwrap();
         }
         fs::write(dir.path().join("decimate").join(".tmp-abc"), b"half").unwrap();
         let l = cache.list(true).unwrap();
         assert_eq!(l.len(), 5);
         assert_eq!(l.iter().filter(|e| e.problem.is_none()).count(), 4);
         // A fresh temporary file survives gc (a writer may be running); the budget keeps 2.
-        let r = cache.gc(&GcPolicy { max_age: None, max_bytes: Some(2 * (HEADER_BYTES as u64 + 100)) }).unwrap();
+        let r =
+            cache.gc(&GcPolicy { max_age: None, max_bytes: Some(2 * (HEADER_BYTES as u64 + 100)) }).unwrap();
         assert_eq!((r.entries, r.kept, r.other_files), (2, 2, 0));
         let r = cache.gc(&GcPolicy { max_age: Some(Duration::ZERO), max_bytes: None }).unwrap();
         assert_eq!((r.entries, r.kept), (2, 0));

@@ -15,8 +15,11 @@ pub struct Config {
     pub path: PathBuf,
     /// The directory relative paths are resolved against (the config file's).
     pub base_dir: PathBuf,
-    /// The spec after overrides.
+    /// The spec after the overrides that apply.
     pub spec: Spec,
+    /// The overrides that do not apply (bad syntax, unknown key, wrong type), reported with
+    /// the value problems by [`Config::problems`] so that one run lists everything.
+    pub override_problems: Vec<Problem>,
 }
 
 /// A parsed `--set key.path=value` assignment.
@@ -87,8 +90,9 @@ impl Config {
     /// Reads and parses `path`, then applies `overrides` in order.
     ///
     /// # Errors
-    /// [`Error::ReadConfig`] when the file cannot be read; [`Error::Config`] listing the parse
-    /// error (with `file:line:column` and the section) or every failing override.
+    /// [`Error::ReadConfig`] when the file cannot be read; [`Error::Config`] with the parse
+    /// error (with `file:line:column` and the section). Failing overrides are kept in
+    /// [`Config::override_problems`].
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, Error> {
         let text = std::fs::read_to_string(path)
             .map_err(|source| Error::ReadConfig { path: path.to_path_buf(), source })?;
@@ -104,7 +108,8 @@ impl Config {
         let name = path.display().to_string();
         // Deserialising from the text (not from a `Table`) keeps spans, so an unknown key or a
         // wrong type is reported at its line.
-        let spec: Spec = toml::from_str(text).map_err(|e| config_error(vec![parse_problem(&name, text, &e)]))?;
+        let spec: Spec =
+            toml::from_str(text).map_err(|e| config_error(vec![parse_problem(&name, text, &e)]))?;
         let mut problems = Vec::new();
         let spec = if overrides.is_empty() {
             spec
@@ -140,14 +145,11 @@ impl Config {
             }
             last_good
         };
-        if !problems.is_empty() {
-            return Err(config_error(problems));
-        }
         let base_dir = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        Ok(Self { path: path.to_path_buf(), base_dir, spec })
+        Ok(Self { path: path.to_path_buf(), base_dir, spec, override_problems: problems })
     }
 
     /// Resolves a path of the config against its directory.
@@ -165,10 +167,12 @@ impl Config {
         match &self.spec.output.path {
             Some(p) => self.resolve(p),
             None => {
-                let stem = self.spec.input.path.file_stem().map_or_else(
-                    || "output".to_owned(),
-                    |s| s.to_string_lossy().into_owned(),
-                );
+                let stem = self
+                    .spec
+                    .input
+                    .path
+                    .file_stem()
+                    .map_or_else(|| "output".to_owned(), |s| s.to_string_lossy().into_owned());
                 self.base_dir.join("out").join(format!("{stem}-cubic.ply"))
             }
         }
@@ -190,7 +194,9 @@ impl Config {
     /// Every problem with the values that can be seen without reading the input, each
     /// naming its field. The input's existence is checked too (a metadata call, not work).
     pub fn problems(&self) -> Vec<Problem> {
-        crate::validate::static_problems(self)
+        let mut p = self.override_problems.clone();
+        p.extend(crate::validate::static_problems(self));
+        p
     }
 }
 
@@ -280,14 +286,15 @@ mod tests {
 
     #[test]
     fn overrides_are_type_checked_and_all_reported() {
-        let c = load(MINIMAL, &["decimate.target_faces=500", "output.path=o/x.obj", "stylize.lambda=0.4"]).unwrap();
+        let c = load(MINIMAL, &["decimate.target_faces=500", "output.path=o/x.obj", "stylize.lambda=0.4"])
+            .unwrap();
         assert_eq!(c.spec.decimate.target_faces, Some(500));
         assert_eq!(c.spec.stylize.lambda, 0.4);
         assert_eq!(c.output_path(), Path::new("dir/o/x.obj"));
-        let p = problems(
-            load(MINIMAL, &["stylize.lambda=abc", "stylize.lamda=1", "noequals", "stylize.lambda=0.4"])
-                .unwrap_err(),
-        );
+        let c = load(MINIMAL, &["stylize.lambda=abc", "stylize.lamda=1", "noequals", "stylize.lambda=0.4"])
+            .unwrap();
+        assert_eq!(c.spec.stylize.lambda, 0.4);
+        let p = c.override_problems;
         assert_eq!(p.len(), 3, "{p:?}");
         assert!(p[0].at.contains("stylize.lambda=abc") && p[0].message.contains("invalid type"), "{p:?}");
         assert!(p[1].message.contains("unknown field `lamda`"), "{p:?}");

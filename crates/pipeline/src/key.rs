@@ -142,8 +142,9 @@ mod tests {
     fn floats_by_bits_and_field_values_matter() {
         let x = canonical_bytes(&P { a: 0.2, b: None });
         assert_eq!(x, canonical_bytes(&P { a: 0.2, b: None }));
-        assert_ne!(x, canonical_bytes(&P { a: 0.2 + 1e-17, b: None }));
-        assert_ne!(x, canonical_bytes(&P { a: 0.200_000_000_000_000_04, b: None }));
+        // The next float after 0.2, one unit in the last place away.
+        assert_ne!(x, canonical_bytes(&P { a: f64::from_bits(0.2f64.to_bits() + 1), b: None }));
+        assert_ne!(canonical_bytes(&P { a: 0.0, b: None }), canonical_bytes(&P { a: -0.0, b: None }));
         assert_ne!(x, canonical_bytes(&P { a: 0.2, b: Some(0) }));
     }
 

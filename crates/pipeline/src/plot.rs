@@ -33,7 +33,11 @@ fn lines(report: &StudyReport) -> (String, Vec<Line>) {
         })
         .unwrap_or_default();
     let mut out = Vec::new();
-    let series = Stage::ALL.iter().map(|s| (s.name().to_owned(), "cold", false)).chain([("total".to_owned(), "warm", true)]);
+    let series = Stage::ALL.iter().map(|s| (s.name().to_owned(), "cold", false)).chain([(
+        "total".to_owned(),
+        "warm",
+        true,
+    )]);
     for (stage, pass, dashed) in series {
         let mut points = Vec::new();
         for (text, x) in &xs {
@@ -41,7 +45,9 @@ fn lines(report: &StudyReport) -> (String, Vec<Line>) {
                 .rows
                 .iter()
                 .filter(|r| r.stage == stage && r.pass == pass && r.values.first() == Some(text))
-                .filter(|r| pass == "warm" || matches!(r.cache.as_str(), "miss" | "forced" | "recovered" | "-"))
+                .filter(|r| {
+                    pass == "warm" || matches!(r.cache.as_str(), "miss" | "forced" | "recovered" | "-")
+                })
                 .map(|r| r.wall_s)
                 .collect();
             if let Some(m) = median(samples) {
@@ -68,12 +74,14 @@ pub fn svg(report: &StudyReport) -> String {
     text
 }
 
-fn draw(text: &mut String, xkey: &str, lines: &[Line]) -> Result<(), Box<dyn std::error::Error + '_>> {
+fn draw(text: &mut String, xkey: &str, lines: &[Line]) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<std::io::Error>| e.to_string();
     let all = || lines.iter().flat_map(|l| l.points.iter());
-    let (mut x0, mut x1) = all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (mut x0, mut x1) =
+        all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
     let y1 = all().fold(0.0f64, |a, p| a.max(p.1));
     if !x0.is_finite() {
-        return Err("no data".into());
+        return Err("no data".to_owned());
     }
     if x1 <= x0 {
         x0 -= 0.5;
@@ -81,23 +89,25 @@ fn draw(text: &mut String, xkey: &str, lines: &[Line]) -> Result<(), Box<dyn std
     }
     let y1 = if y1 > 0.0 { y1 * 1.1 } else { 1.0 };
     let root = SVGBackend::with_string(text, (900, 560)).into_drawing_area();
-    root.fill(&WHITE)?;
+    root.fill(&WHITE).map_err(e)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("time per stage against {xkey}"), ("sans-serif", 22))
         .margin(16)
         .x_label_area_size(44)
         .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, 0.0..y1)?;
-    chart.configure_mesh().x_desc(xkey).y_desc("seconds (median)").draw()?;
+        .build_cartesian_2d(x0..x1, 0.0..y1)
+        .map_err(e)?;
+    chart.configure_mesh().x_desc(xkey).y_desc("seconds (median)").draw().map_err(e)?;
     for (i, l) in lines.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
         let style = ShapeStyle { color, filled: false, stroke_width: if l.dashed { 1 } else { 2 } };
         chart
-            .draw_series(LineSeries::new(l.points.iter().copied(), style))?
+            .draw_series(LineSeries::new(l.points.iter().copied(), style))
+            .map_err(e)?
             .label(l.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
     }
-    chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw()?;
-    root.present()?;
+    chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(e)?;
+    root.present().map_err(e)?;
     Ok(())
 }

@@ -5,6 +5,7 @@
 //! the output; a run with only `stylize.lambda` changed reads the decimation and recomputes
 //! the rest.
 
+use crate::Stage;
 use crate::cache::{Cache, INFO_SLOT, Lookup};
 use crate::codec::{Reader, Writer};
 use crate::config::Config;
@@ -14,7 +15,6 @@ use crate::measure::{self, Probe};
 use crate::report::{CacheStatus, Counts, RunReport, StageReport};
 use crate::stages::{self, Artifact};
 use crate::validate::{self, InputInfo};
-use crate::Stage;
 
 /// What part of the pipeline to run and how to use the cache.
 #[derive(Debug, Clone, Copy, Default)]
@@ -71,10 +71,10 @@ pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Sen
 /// the stages' errors.
 pub fn run(config: &Config, options: &RunOptions, observer: &mut dyn Observer) -> Result<RunReport, Error> {
     let started = Probe::start();
-    if let (Some(from), Some(until)) = (options.from, options.until) {
-        if from > until {
-            return Err(Error::Options(format!("--from {from} comes after --until {until}")));
-        }
+    if let (Some(from), Some(until)) = (options.from, options.until)
+        && from > until
+    {
+        return Err(Error::Options(format!("--from {from} comes after --until {until}")));
     }
     let mut problems = config.problems();
     let input = config.input_path();
@@ -172,12 +172,13 @@ impl Exec<'_> {
     /// The input's counts: from the cache's summary, else from the load stage.
     fn input_info(&mut self) -> Result<InputInfo, Error> {
         let key = self.key(Stage::Load);
-        if self.cache_enabled && !self.options.force {
-            if let Lookup::Hit(p) = self.cache.read(INFO_SLOT, &key) {
-                let mut r = Reader::new(&p);
-                if let (Ok(v), Ok(f)) = (r.u64(), r.u64()) {
-                    return Ok(InputInfo { n_vertices: v as usize, n_faces: f as usize });
-                }
+        if self.cache_enabled
+            && !self.options.force
+            && let Lookup::Hit(p) = self.cache.read(INFO_SLOT, &key)
+        {
+            let mut r = Reader::new(&p);
+            if let (Ok(v), Ok(f)) = (r.u64(), r.u64()) {
+                return Ok(InputInfo { n_vertices: v as usize, n_faces: f as usize });
             }
         }
         let mesh_counts = |a: &Artifact| match a {
@@ -203,7 +204,8 @@ impl Exec<'_> {
         let key = self.key(stage);
         let forced = self.options.force || self.options.from.is_some_and(|f| stage >= f);
         let must_be_cached = self.options.from.is_some_and(|f| stage < f);
-        let mut status = if stage.is_cached() && self.cache_enabled { CacheStatus::Miss } else { CacheStatus::Uncached };
+        let mut status =
+            if stage.is_cached() && self.cache_enabled { CacheStatus::Miss } else { CacheStatus::Uncached };
 
         if stage.is_cached() && self.cache_enabled && !forced {
             self.observer.stage_started(stage, false);
@@ -240,7 +242,11 @@ impl Exec<'_> {
             status = CacheStatus::Forced;
         }
         if must_be_cached {
-            let what = if self.cache_enabled { "no entry for its key".to_owned() } else { "nothing (caching is off)".to_owned() };
+            let what = if self.cache_enabled {
+                "no entry for its key".to_owned()
+            } else {
+                "nothing (caching is off)".to_owned()
+            };
             return Err(self.not_cached(stage, what));
         }
 
@@ -250,7 +256,8 @@ impl Exec<'_> {
         self.observer.stage_started(stage, true);
         let probe = Probe::start();
         let artifact = self.compute(stage)?;
-        let faces_in = stage.deps().first().and_then(|d| self.memo[d.index()].as_ref()).and_then(stages::faces_of);
+        let faces_in =
+            stage.deps().first().and_then(|d| self.memo[d.index()].as_ref()).and_then(stages::faces_of);
         let counts = stages::counts(&artifact, faces_in);
         if stage.is_cached() && self.cache_enabled {
             let payload = stages::encode(&artifact, &counts);
@@ -323,7 +330,14 @@ impl Exec<'_> {
         }
     }
 
-    fn finish(&mut self, stage: Stage, artifact: Artifact, counts: Counts, cache: CacheStatus, m: measure::Measured) {
+    fn finish(
+        &mut self,
+        stage: Stage,
+        artifact: Artifact,
+        counts: Counts,
+        cache: CacheStatus,
+        m: measure::Measured,
+    ) {
         let report = StageReport {
             stage,
             key: stage.is_cached().then(|| self.key(stage).hex()),

@@ -160,7 +160,7 @@ impl Default for UpsampleSpec {
     fn default() -> Self {
         let p = cubist_upsample::Params::default();
         Self {
-            refine_iterations: 0,
+            refine_iterations: p.refine_iterations,
             regularization: p.regularization,
             transform: match p.transform {
                 cubist_upsample::TransformUpdate::Kept => Transform::Kept,
@@ -182,9 +182,11 @@ pub enum Transform {
 }
 
 impl UpsampleSpec {
-    /// The upsampler's parameters.
-    pub fn params(&self) -> cubist_upsample::Params {
+    /// The upsampler's parameters; the refinement uses the `[stylize]` parameters.
+    pub fn params(&self, stylize: &cubist_stylize::Params) -> cubist_upsample::Params {
         cubist_upsample::Params {
+            refine_iterations: self.refine_iterations,
+            refine_stylize: stylize.clone(),
             regularization: self.regularization,
             transform: match self.transform {
                 Transform::Kept => cubist_upsample::TransformUpdate::Kept,

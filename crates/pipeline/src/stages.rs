@@ -131,7 +131,9 @@ pub fn decode(stage: Stage, payload: &[u8]) -> Result<(Artifact, Counts), String
         Stage::Decimate => {
             let coarse = r.mesh()?;
             let history = History::from_bytes(r.bytes()?).map_err(|e| e.to_string())?;
-            if history.n_coarse_faces() != coarse.n_faces() || history.n_coarse_vertices() != coarse.n_vertices() {
+            if history.n_coarse_faces() != coarse.n_faces()
+                || history.n_coarse_vertices() != coarse.n_vertices()
+            {
                 return Err("history and coarse mesh disagree".into());
             }
             Artifact::Decimated { coarse, history, report: r.json()? }
@@ -171,7 +173,6 @@ pub fn counts(a: &Artifact, faces_in: Option<usize>) -> Counts {
             c.faces_out = Some(mesh.n_faces());
             c.vertices_out = Some(mesh.n_vertices());
             c.iterations = report["splits"].as_u64().map(|n| n as usize);
-            c.energy = report["refine"]["energy"].as_f64();
         }
         Artifact::Written { faces, vertices } => {
             c.faces_out = Some(*faces);
@@ -219,7 +220,11 @@ pub fn clean(spec: &Spec, loaded: &Artifact) -> Result<Artifact, Error> {
 }
 
 /// The decimate stage.
-pub fn decimate(spec: &Spec, cleaned: &Artifact, progress: &mut dyn FnMut(usize, usize)) -> Result<Artifact, Error> {
+pub fn decimate(
+    spec: &Spec,
+    cleaned: &Artifact,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Artifact, Error> {
     let Artifact::Cleaned { mesh, .. } = cleaned else { return Err(wrong(Stage::Decimate)) };
     let d = cubist_decimate::decimate(mesh, &decimate_params(spec), progress)
         .map_err(|e| Error::Stage { stage: Stage::Decimate, message: e.to_string() })?;
@@ -245,40 +250,32 @@ pub fn stylize(
     Ok(Artifact::Stylized { positions: out.positions, report: to_json(&out.report) })
 }
 
-/// The upsample stage, with the optional full-resolution refinement.
+/// The upsample stage, with the optional full-resolution refinement (done by the upsampler).
 pub fn upsample(
     spec: &Spec,
     decimated: &Artifact,
     stylized: &Artifact,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Artifact, Error> {
-    let (Artifact::Decimated { coarse, history, .. }, Artifact::Stylized { positions, .. }) = (decimated, stylized)
+    let (Artifact::Decimated { coarse, history, .. }, Artifact::Stylized { positions, .. }) =
+        (decimated, stylized)
     else {
         return Err(wrong(Stage::Upsample));
     };
     let err = |e: String| Error::Stage { stage: Stage::Upsample, message: e };
-    let up = cubist_upsample::upsample(history, coarse, positions, &spec.upsample.params(), progress)
-        .map_err(|e| err(e.to_string()))?;
+    let up =
+        cubist_upsample::upsample(history, coarse, positions, &spec.upsample.params(&spec.stylize), progress)
+            .map_err(|e| err(e.to_string()))?;
     let r = &up.report;
-    let mut report = serde_json::json!({
+    let report = serde_json::json!({
         "splits": r.n_splits,
         "fits": r.n_fits,
         "regularized": r.n_regularized,
         "degenerate": r.n_degenerate,
+        "refine_iterations": r.refine_iterations,
         "working_bytes": r.working_bytes,
     });
-    let mut mesh = up.into_mesh().map_err(|e| err(e.to_string()))?;
-    let n = spec.upsample.refine_iterations;
-    if n > 0 {
-        let rest = history.full_mesh(coarse).map_err(|e| err(e.to_string()))?;
-        let params = cubist_stylize::Params { max_iterations: n, ..spec.stylize.clone() };
-        let s = cubist_stylize::Stylizer::new(&rest, &params).map_err(|e| err(format!("refinement: {e}")))?;
-        let out = s
-            .run(Some(mesh.positions()), &mut |_| std::ops::ControlFlow::Continue(()))
-            .map_err(|e| err(format!("refinement: {e}")))?;
-        report["refine"] = to_json(&out.report);
-        mesh = mesh.with_positions(out.positions).map_err(|e| err(e.to_string()))?;
-    }
+    let mesh = up.into_mesh().map_err(|e| err(e.to_string()))?;
     Ok(Artifact::Upsampled { mesh, report })
 }
 

@@ -29,7 +29,6 @@
 //! warm total, against the first swept key). Meshes go to `OUT/meshes/`.
 
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -229,7 +228,8 @@ impl Study {
         for (key, v) in flat {
             match v {
                 toml::Value::Array(values) if !values.is_empty() => sweeps.push(Sweep { key, values }),
-                _ => problems.push(Problem::field(&format!("sweep.{key}"), "must be a non-empty array of values")),
+                _ => problems
+                    .push(Problem::field(&format!("sweep.{key}"), "must be a non-empty array of values")),
             }
         }
         if sweeps.is_empty() {
@@ -244,7 +244,14 @@ impl Study {
         sweeps.sort_by(|a, b| (section_order(&a.key), &a.key).cmp(&(section_order(&b.key), &b.key)));
         let stem = path.file_stem().map_or_else(|| "study".to_owned(), |s| s.to_string_lossy().into_owned());
         let out = spec.out.as_deref().map_or_else(|| dir.join(format!("{stem}-results")), resolve);
-        Ok(Self { path: path.to_path_buf(), base: resolve(&spec.base), repeat: spec.repeat, out, set: spec.set, sweeps })
+        Ok(Self {
+            path: path.to_path_buf(),
+            base: resolve(&spec.base),
+            repeat: spec.repeat,
+            out,
+            set: spec.set,
+            sweeps,
+        })
     }
 
     /// Every combination's swept values, outermost key varying slowest.
@@ -367,8 +374,11 @@ impl Study {
             warnings,
             files: Vec::new(),
         };
-        std::fs::create_dir_all(&self.out)
-            .map_err(|source| Error::Io { path: self.out.clone(), action: "create", source })?;
+        std::fs::create_dir_all(&self.out).map_err(|source| Error::Io {
+            path: self.out.clone(),
+            action: "create",
+            source,
+        })?;
         let csv = self.out.join("study.csv");
         write_file(&csv, csv_text(&report).as_bytes())?;
         let svg = self.out.join("study.svg");
@@ -396,10 +406,12 @@ pub fn median(mut xs: Vec<f64>) -> Option<f64> {
 }
 
 fn summarise(rows: &[Row], n_combos: usize) -> Vec<Summary> {
-    let stages: Vec<String> = Stage::ALL.iter().map(|s| s.name().to_owned()).chain(["total".to_owned()]).collect();
+    let stages: Vec<String> =
+        Stage::ALL.iter().map(|s| s.name().to_owned()).chain(["total".to_owned()]).collect();
     // Keyed by (combination, stage position): iteration order is the key order, so the
     // summary's order is fixed.
-    let mut acc: BTreeMap<(usize, usize), (Vec<f64>, Vec<f64>, Vec<String>)> = BTreeMap::new();
+    type Samples = (Vec<f64>, Vec<f64>, Vec<String>);
+    let mut acc: BTreeMap<(usize, usize), Samples> = BTreeMap::new();
     for r in rows {
         let Some(si) = stages.iter().position(|s| *s == r.stage) else { continue };
         let e = acc.entry((r.combination, si)).or_insert_with(|| (Vec::new(), Vec::new(), r.values.clone()));

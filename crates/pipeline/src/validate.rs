@@ -75,25 +75,31 @@ pub fn static_problems(c: &Config) -> Vec<Problem> {
     range(&mut p, "stylize.reltol", st.reltol, pos(st.reltol), "a finite number > 0");
     range(&mut p, "stylize.mu", st.mu, st.mu.is_finite() && st.mu > 1.0, "a finite number > 1");
     range(&mut p, "stylize.tau", st.tau, st.tau.is_finite() && st.tau > 1.0, "a finite number > 1");
-    range(&mut p, "stylize.reldv_tolerance", st.reldv_tolerance, pos(st.reldv_tolerance), "a finite number > 0");
+    range(
+        &mut p,
+        "stylize.reldv_tolerance",
+        st.reldv_tolerance,
+        pos(st.reldv_tolerance),
+        "a finite number > 0",
+    );
     if st.max_iterations == 0 {
         p.push(Problem::field("stylize.max_iterations", "0 is out of range (expected >= 1)"));
     }
     if st.max_admm_iterations == 0 {
         p.push(Problem::field("stylize.max_admm_iterations", "0 is out of range (expected >= 1)"));
     }
-    if p.len() == before {
-        if let Err(e) = st.validate() {
-            p.push(Problem::field("stylize", e.to_string()));
-        }
+    if p.len() == before
+        && let Err(e) = st.validate()
+    {
+        p.push(Problem::field("stylize", e.to_string()));
     }
 
     let r = s.upsample.regularization;
     range(&mut p, "upsample.regularization", r, (0.0..=1.0).contains(&r), "[0, 1]");
-    if p.iter().all(|x| !x.at.starts_with("upsample.")) {
-        if let Err(e) = s.upsample.params().validate() {
-            p.push(Problem::field("upsample", e.to_string()));
-        }
+    if p.iter().all(|x| !x.at.starts_with("upsample."))
+        && let Err(e) = s.upsample.params(&s.stylize).validate()
+    {
+        p.push(Problem::field("upsample", e.to_string()));
     }
     p
 }
@@ -101,13 +107,13 @@ pub fn static_problems(c: &Config) -> Vec<Problem> {
 /// Problems that need the input's counts.
 pub fn input_problems(c: &Config, info: &InputInfo) -> Vec<Problem> {
     let mut p = Vec::new();
-    if let Some(n) = c.spec.decimate.target_faces {
-        if n > info.n_faces {
-            p.push(Problem::field(
-                "decimate.target_faces",
-                format!("{n} is above the input's {} faces", info.n_faces),
-            ));
-        }
+    if let Some(n) = c.spec.decimate.target_faces
+        && n > info.n_faces
+    {
+        p.push(Problem::field(
+            "decimate.target_faces",
+            format!("{n} is above the input's {} faces", info.n_faces),
+        ));
     }
     if info.n_faces == 0 {
         p.push(Problem::field("input.path", "the input mesh has no faces"));

@@ -1,2 +1,103 @@
-//! Benchmark placeholder.
-fn main() {}
+//! Benchmarks of cubic stylization: `cargo bench -p cubist-stylize [-- MESH...]`.
+//!
+//! Prints the rotation fit's cost, then for each mesh (default: bumpy.obj and igea.ply from
+//! `shared/meshes`) the precomputation time, iterations, energy and the per-iteration split
+//! between local and global step.
+
+use std::hint::black_box;
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use cubist_mesh::{CleanParams, clean};
+use cubist_stylize::rotation::{fit_rotation, fit_rotation_horn, fit_rotation_svd};
+use cubist_stylize::{Params, Stylizer};
+
+fn rotation_fit() {
+    let mut state = 0x1234_5678_u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let inputs: Vec<[[f64; 3]; 3]> = (0..100_000).map(|_| [0; 3].map(|_| [0; 3].map(|_| next()))).collect();
+    let fallbacks = inputs.iter().filter(|s| fit_rotation_horn(s).is_none()).count();
+    for (name, f) in [
+        ("fit_rotation (Horn + fallback)", fit_rotation as fn(&[[f64; 3]; 3]) -> [[f64; 3]; 3]),
+        ("fit_rotation_svd (nalgebra)", fit_rotation_svd),
+    ] {
+        let t = Instant::now();
+        let mut acc = 0.0;
+        for s in &inputs {
+            acc += f(black_box(s))[0][0];
+        }
+        black_box(acc);
+        let ns = t.elapsed().as_secs_f64() * 1e9 / inputs.len() as f64;
+        println!("{name}: {ns:.0} ns per fit");
+    }
+    println!("Horn fallback rate on random matrices: {:.3}%", 100.0 * fallbacks as f64 / inputs.len() as f64);
+}
+
+fn mesh(path: &std::path::Path) {
+    let Ok(raw) = cubist_io_read(path) else {
+        println!("{}: not readable, skipped", path.display());
+        return;
+    };
+    let m = clean(&raw, &CleanParams::default()).mesh;
+    let t = Instant::now();
+    let stylizer = match Stylizer::new(&m, &Params::default()) {
+        Ok(s) => s,
+        Err(e) => {
+            println!("{}: {e}", path.display());
+            return;
+        }
+    };
+    let pre = t.elapsed().as_secs_f64();
+    let out = match stylizer.run(None, &mut |_| ControlFlow::Continue(())) {
+        Ok(o) => o,
+        Err(e) => {
+            println!("{}: {e}", path.display());
+            return;
+        }
+    };
+    let r = &out.report;
+    let it = r.iterations as f64;
+    println!(
+        "{}: {} vertices, precompute {:.0} ms, {} iterations (converged {}), energy {:.5} (arap {:.5}, cubeness {:.5}), run {:.3} s",
+        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into()),
+        m.n_vertices(),
+        pre * 1e3,
+        r.iterations,
+        r.converged,
+        r.energy,
+        r.energy_arap,
+        r.energy_cubeness,
+        r.seconds.local + r.seconds.global,
+    );
+    println!(
+        "    per iteration: {:.2} ms = local {:.2} ms + global {:.2} ms; ADMM {:.2} iterations per vertex",
+        (r.seconds.local + r.seconds.global) * 1e3 / it,
+        r.seconds.local * 1e3 / it,
+        r.seconds.global * 1e3 / it,
+        r.admm_iterations_mean,
+    );
+}
+
+fn cubist_io_read(path: &std::path::Path) -> Result<cubist_mesh::TriMesh, cubist_io::Error> {
+    cubist_io::read_mesh(path)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    rotation_fit();
+    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/meshes"));
+    let paths: Vec<PathBuf> = if args.is_empty() {
+        ["spot.obj", "bumpy.obj", "igea.ply"].iter().map(|n| dir.join(n)).collect()
+    } else {
+        args.iter().map(PathBuf::from).collect()
+    };
+    for p in &paths {
+        mesh(p);
+    }
+}

@@ -12,7 +12,7 @@
 //! re-forming every vertex's spokes and rims. [`arap_energy_direct`] is the literal sum, kept
 //! as the test oracle.
 
-use cubist_mesh::{TriMesh, geometry};
+use cubist_mesh::{TriMesh, cotan_laplacian};
 
 use crate::rotation::{self, Mat3};
 use crate::stencil::Stencil;
@@ -37,17 +37,18 @@ pub fn arap_energy(stencil: &Stencil, u: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     1.5 * (stencil.rest_quadratic + ulu) - 3.0 * ub
 }
 
-/// The literal spokes-and-rims sum `sum_i sum_{f ∋ i} sum_{e ∈ f} h_e/2 |R_i d_e - d~_e|^2` over
-/// the rest mesh `rest` (normalised frame), deformed positions `u` and rotations `r`.
+/// The literal spokes-and-rims sum `sum_i sum_{f ∋ i} sum_{e ∈ f} w_e/2 |R_i d_e - d~_e|^2`
+/// (`w_e` the edge's cotangent weight) over the rest mesh `rest` (normalised frame), deformed
+/// positions `u` and rotations `r`.
 pub fn arap_energy_direct(rest: &TriMesh, u: &[[f64; 3]], r: &[Mat3]) -> f64 {
     let pos = rest.positions();
+    let lap = cotan_laplacian(rest);
     let mut e = 0.0;
-    for (fi, f) in rest.faces().iter().enumerate() {
-        let cot = geometry::face_cotangents(rest, fi);
+    for f in rest.faces() {
         for &i in f {
             for c in 0..3 {
                 let (j, k) = (f[c] as usize, f[(c + 1) % 3] as usize);
-                let h = 0.5 * cot[(c + 2) % 3];
+                let h = -lap.get(j, k);
                 let d = [0, 1, 2].map(|a| pos[k][a] - pos[j][a]);
                 let dd = [0, 1, 2].map(|a| u[k][a] - u[j][a]);
                 let rd = rotation::mul_vec(&r[i as usize], d);
@@ -57,4 +58,66 @@ pub fn arap_energy_direct(rest: &TriMesh, u: &[[f64; 3]], r: &[Mat3]) -> f64 {
         }
     }
     e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::global_step::rhs;
+    use crate::local_step::VertexState;
+
+    #[test]
+    fn closed_form_equals_the_literal_sum() {
+        for mesh in [cubist_mesh::shapes::icosphere(2), cubist_mesh::shapes::grid(4, 3, 0.3)] {
+            let n = mesh.n_vertices();
+            let stencil = Stencil::new(&mesh, false);
+            let mut seed = 7u64;
+            let mut next = || {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            let u: Vec<[f64; 3]> = mesh
+                .positions()
+                .iter()
+                .map(|p| [p[0] + 0.1 * next(), 1.3 * p[1] + 0.1 * next(), p[2] + 0.1 * next()])
+                .collect();
+            let states: Vec<VertexState<[f64; 3]>> = (0..n)
+                .map(|_| {
+                    let m = [0; 3].map(|_| [0; 3].map(|_| next()));
+                    VertexState { r: rotation::fit_rotation(&m), ..VertexState::initial(1.0) }
+                })
+                .collect();
+            let mut b = vec![[0.0; 3]; n];
+            rhs(&stencil, &states, &mut b);
+            let r: Vec<Mat3> = states.iter().map(|s| s.r).collect();
+            let fast = arap_energy(&stencil, &u, &b);
+            let direct = arap_energy_direct(&mesh, &u, &r);
+            assert!((fast - direct).abs() <= 1e-10 * direct.abs().max(1.0), "{fast} vs {direct}");
+            // And S_i from the operator equals the literal D W D~^T.
+            let lap = cotan_laplacian(&mesh);
+            let vf = cubist_mesh::VertexFaces::new(&mesh);
+            let pos = mesh.positions();
+            for i in 0..n {
+                let s = stencil.procrustes(i, &u);
+                let mut lit = [[0.0; 3]; 3];
+                for &fi in vf.faces_of(i) {
+                    let f = mesh.faces()[fi as usize];
+                    for c in 0..3 {
+                        let (j, k) = (f[c] as usize, f[(c + 1) % 3] as usize);
+                        let w = -lap.get(j, k);
+                        for a in 0..3 {
+                            for bb in 0..3 {
+                                lit[a][bb] += w * (pos[k][a] - pos[j][a]) * (u[k][bb] - u[j][bb]);
+                            }
+                        }
+                    }
+                }
+                for a in 0..3 {
+                    for bb in 0..3 {
+                        assert!((s[a][bb] - lit[a][bb]).abs() < 1e-12, "vertex {i}");
+                    }
+                }
+            }
+        }
+    }
 }

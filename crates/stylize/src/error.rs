@@ -7,9 +7,7 @@ pub enum Error {
     #[error("the mesh has no faces")]
     EmptyMesh,
     /// A vertex no face uses: it has no rotation and no Laplacian row.
-    #[error(
-        "vertex {vertex} is not used by any face ({count} such vertices); clean the mesh first"
-    )]
+    #[error("vertex {vertex} is not used by any face ({count} such vertices); clean the mesh first")]
     UnreferencedVertex {
         /// The first such vertex.
         vertex: usize,

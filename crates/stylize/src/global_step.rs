@@ -2,10 +2,12 @@
 //! positions minimise the ARAP energy, i.e. solve
 //!
 //! ```text
-//! L U = b(R),   b_j = sum_{f ∋ j} (R_a + R_b + R_c)/3 g_{f, c(j)} = sum_m R_m G_jm
+//! L' U = b(R),   b_j = sum_{f ∋ j} (R_a + R_b + R_c)/3 g_{f, c(j)} = sum_m R_m G_jm
 //! ```
 //!
-//! (`L` the cotangent Laplacian, `G` from [`crate::stencil`]), with the pinned vertices held at
+//! (`L'` and `G` from [`crate::stencil`]: the spokes-and-rims energy's own Laplacian and
+//! face-averaged-rotation right-hand side, algorithms.md's system with every half-edge carrying
+//! its edge's weight, so that the step is the exact minimiser of the energy), with the pinned vertices held at
 //! their rest positions. Eliminating them leaves `L_ff U_f = b_f - L_fp V_p`, symmetric positive
 //! definite once every connected component has a pinned vertex. The matrix never changes: it
 //! is factored once (faer's sparse Cholesky with AMD ordering, symbolic then numeric) and each
@@ -17,9 +19,9 @@
 //! 2-core machine (issue 4), and rayon's threads are better spent on the local step and `b`.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
-    factorize_symbolic_cholesky,
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, Mat, Par, Side};
@@ -95,13 +97,7 @@ impl GlobalSolver {
         }
         let pinned = pinned.iter().map(|&p| (p, rest[p as usize])).collect();
         if nf == 0 {
-            return Ok(Self {
-                free,
-                pinned,
-                constant,
-                symbolic: symbolic_of(0, &[])?,
-                factor: Vec::new(),
-            });
+            return Ok(Self { free, pinned, constant, symbolic: symbolic_of(0, &[])?, factor: Vec::new() });
         }
         let symbolic = symbolic_of(nf, &triplets)?;
         let mat = SparseColMat::<usize, f64>::try_new_from_triplets(nf, nf, &triplets)
@@ -120,13 +116,7 @@ impl GlobalSolver {
                 Default::default(),
             )
             .map_err(|e| Error::Factorization(format!("{e:?}")))?;
-        Ok(Self {
-            free,
-            pinned,
-            constant,
-            symbolic,
-            factor,
-        })
+        Ok(Self { free, pinned, constant, symbolic, factor })
     }
 
     /// Buffers for [`GlobalSolver::solve`].
@@ -137,10 +127,7 @@ impl GlobalSolver {
         } else {
             self.symbolic.solve_in_place_scratch::<f64>(3, Par::Seq)
         };
-        GlobalScratch {
-            rhs: Mat::zeros(nf, 3),
-            stack: MemBuffer::new(req),
-        }
+        GlobalScratch { rhs: Mat::zeros(nf, 3), stack: MemBuffer::new(req) }
     }
 
     /// Number of nonzeros of the Cholesky factor.
@@ -156,9 +143,7 @@ impl GlobalSolver {
             let rhs = &mut scratch.rhs;
             for k in 0..3 {
                 let col = rhs.col_mut(k).try_as_col_major_mut();
-                let Some(col) = col else {
-                    unreachable!("a Mat column is contiguous")
-                };
+                let Some(col) = col else { unreachable!("a Mat column is contiguous") };
                 let col = col.as_slice_mut();
                 for (ri, x) in col.iter_mut().enumerate() {
                     *x = b[self.free[ri] as usize][k] + self.constant[ri][k];
@@ -172,9 +157,7 @@ impl GlobalSolver {
             );
             for k in 0..3 {
                 let col = rhs.col(k).try_as_col_major();
-                let Some(col) = col else {
-                    unreachable!("a Mat column is contiguous")
-                };
+                let Some(col) = col else { unreachable!("a Mat column is contiguous") };
                 for (ri, &x) in col.as_slice().iter().enumerate() {
                     out[self.free[ri] as usize][k] = x;
                 }
@@ -186,17 +169,20 @@ impl GlobalSolver {
     }
 }
 
-fn symbolic_of(
-    n: usize,
-    triplets: &[Triplet<usize, usize, f64>],
-) -> Result<SymbolicCholesky<usize>, Error> {
+fn symbolic_of(n: usize, triplets: &[Triplet<usize, usize, f64>]) -> Result<SymbolicCholesky<usize>, Error> {
     let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, triplets)
         .map_err(|e| Error::Factorization(format!("{e:?}")))?;
     factorize_symbolic_cholesky(
         mat.symbolic(),
         Side::Lower,
         SymmetricOrdering::Amd,
-        CholeskySymbolicParams::default(),
+        // Simplicial: for the three-column substitution on mesh Laplacians of 20k-130k rows
+        // it was measured about 30% faster than the supernodal variant (and its AMD factor
+        // is smaller, 0.82M against 1.11M nonzeros on bumpy.obj).
+        CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+            ..Default::default()
+        },
     )
     .map_err(|e| Error::Factorization(format!("{e:?}")))
 }
@@ -204,18 +190,15 @@ fn symbolic_of(
 /// The right-hand side `b_j = sum_m R_m G_jm` for every vertex (pinned ones included: the
 /// energy needs them), parallel over rows.
 pub fn rhs<Z: Sync + Send>(stencil: &Stencil, states: &[VertexState<Z>], b: &mut [[f64; 3]]) {
-    b.par_iter_mut()
-        .enumerate()
-        .with_min_len(1024)
-        .for_each(|(j, bj)| {
-            let mut acc = [0.0; 3];
-            for e in stencil.row(j) {
-                let r = &states[stencil.cols[e] as usize].r;
-                let g = stencil.g[e];
-                for k in 0..3 {
-                    acc[k] += r[k][0] * g[0] + r[k][1] * g[1] + r[k][2] * g[2];
-                }
+    b.par_iter_mut().enumerate().with_min_len(1024).for_each(|(j, bj)| {
+        let mut acc = [0.0; 3];
+        for e in stencil.row(j) {
+            let r = &states[stencil.cols[e] as usize].r;
+            let g = stencil.g[e];
+            for k in 0..3 {
+                acc[k] += r[k][0] * g[0] + r[k][1] * g[1] + r[k][2] * g[2];
             }
-            *bj = acc;
-        });
+        }
+        *bj = acc;
+    });
 }

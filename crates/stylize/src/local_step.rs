@@ -96,11 +96,7 @@ pub fn local_step<T: Target>(
 ) {
     // Chunks of a few hundred vertices amortise rayon's task overhead (a vertex costs about
     // 0.3 us) while leaving enough chunks to balance two or more cores.
-    states
-        .par_iter_mut()
-        .enumerate()
-        .with_min_len(256)
-        .for_each(|(vi, st)| fit_vertex(problem, vi, u, st));
+    states.par_iter_mut().enumerate().with_min_len(256).for_each(|(vi, st)| fit_vertex(problem, vi, u, st));
 }
 
 /// The ADMM loop of algorithms.md for one vertex.
@@ -111,13 +107,7 @@ fn fit_vertex<T: Target>(
     u: &[[f64; 3]],
     st: &mut VertexState<T::Split>,
 ) {
-    let LocalProblem {
-        stencil,
-        normals,
-        kappa,
-        target,
-        admm,
-    } = problem;
+    let LocalProblem { stencil, normals, kappa, target, admm } = problem;
     let s0 = stencil.procrustes(vi, u);
     let n = normals[vi];
     let kappa = kappa[vi];

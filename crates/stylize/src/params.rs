@@ -77,6 +77,13 @@ pub struct Params {
     /// which makes the total energy non-increasing (the reference has no such guard). Default
     /// `true`; at convergence it changes nothing.
     pub monotone: bool,
+    /// Treat negative cotangent weights (edges whose two opposite angles sum past 180 degrees,
+    /// common on decimated meshes) as zero. With them the ARAP energy of [LJ19] eq. 1 is not
+    /// bounded below and a vertex can shoot out along an obtuse fan (seen on the bunny
+    /// decimated to 2k faces: negative total ARAP energy and a spike). The reference keeps
+    /// them; default `false` so that results match the reference, and the pipeline turns it
+    /// on for its coarse meshes.
+    pub nonnegative_weights: bool,
     /// Optional acceleration of the local-global iteration. Default [`Acceleration::None`]
     /// (the plain iteration of the paper).
     pub acceleration: Acceleration,
@@ -100,6 +107,7 @@ impl Default for Params {
             orientation: Orientation::IDENTITY,
             handles: Vec::new(),
             monotone: true,
+            nonnegative_weights: false,
             acceleration: Acceleration::None,
         }
     }
@@ -121,9 +129,7 @@ const ORTHONORMAL_TOL: f64 = 1e-6;
 
 impl Orientation {
     /// The identity: the coordinate axes.
-    pub const IDENTITY: Self = Self {
-        matrix: rotation::IDENTITY,
-    };
+    pub const IDENTITY: Self = Self { matrix: rotation::IDENTITY };
 
     /// `Q = Rz(z) Ry(y) Rx(x)`, angles in degrees: rotate about the x axis first, then y,
     /// then z (all about the fixed input axes).
@@ -140,9 +146,7 @@ impl Orientation {
         let rx = [[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]];
         let ry = [[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]];
         let rz = [[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]];
-        Ok(Self {
-            matrix: rotation::mul(&rz, &rotation::mul(&ry, &rx)),
-        })
+        Ok(Self { matrix: rotation::mul(&rz, &rotation::mul(&ry, &rx)) })
     }
 
     /// A given matrix (rows), which must be orthonormal with determinant +1 up to `1e-6`.
@@ -164,9 +168,7 @@ impl Orientation {
             });
         }
         // The nearest rotation to M maximises tr(R M^T).
-        Ok(Self {
-            matrix: rotation::fit_rotation(&rotation::transpose(&m)),
-        })
+        Ok(Self { matrix: rotation::fit_rotation(&rotation::transpose(&m)) })
     }
 
     /// The matrix `Q` (rows).
@@ -176,9 +178,7 @@ impl Orientation {
 
     /// `P Q`: the orientation carried along by a rotation `P` of the input.
     pub fn rotated_by(&self, p: &Orientation) -> Orientation {
-        Orientation {
-            matrix: rotation::mul(&p.matrix, &self.matrix),
-        }
+        Orientation { matrix: rotation::mul(&p.matrix, &self.matrix) }
     }
 }
 
@@ -287,14 +287,16 @@ pub enum Acceleration {
 impl Params {
     /// Checks ranges; every violation names the field.
     pub fn validate(&self) -> Result<(), Error> {
-        fn check(ok: bool, name: &'static str, value: impl std::fmt::Debug, range: &str) -> Result<(), Error> {
+        fn check(
+            ok: bool,
+            name: &'static str,
+            value: impl std::fmt::Debug,
+            range: &str,
+        ) -> Result<(), Error> {
             if ok {
                 Ok(())
             } else {
-                Err(Error::InvalidParam {
-                    name,
-                    reason: format!("must be {range}, got {value:?}"),
-                })
+                Err(Error::InvalidParam { name, reason: format!("must be {range}, got {value:?}") })
             }
         }
         let pos = |x: f64| x.is_finite() && x > 0.0;
@@ -308,20 +310,30 @@ impl Params {
         check(self.max_admm_iterations >= 1, "max_admm_iterations", self.max_admm_iterations, ">= 1")?;
         check(self.max_iterations >= 1, "max_iterations", self.max_iterations, ">= 1")?;
         check(pos(self.reldv_tolerance), "reldv_tolerance", self.reldv_tolerance, "finite and > 0")?;
-        check(self.axis_weights.iter().all(|&w| nonneg(w)), "axis_weights", self.axis_weights, "finite and >= 0")?;
-        if let Some(map) = &self.lambda_map {
-            if let Some((vi, &x)) = map.iter().enumerate().find(|(_, x)| !nonneg(**x)) {
-                return Err(Error::InvalidParam {
-                    name: "lambda_map",
-                    reason: format!("value of vertex {vi} must be finite and >= 0, got {x}"),
-                });
-            }
+        check(
+            self.axis_weights.iter().all(|&w| nonneg(w)),
+            "axis_weights",
+            self.axis_weights,
+            "finite and >= 0",
+        )?;
+        if let Some(map) = &self.lambda_map
+            && let Some((vi, &x)) = map.iter().enumerate().find(|(_, x)| !nonneg(**x))
+        {
+            return Err(Error::InvalidParam {
+                name: "lambda_map",
+                reason: format!("value of vertex {vi} must be finite and >= 0, got {x}"),
+            });
         }
         for r in &self.regions {
             if let Some(l) = r.lambda {
                 check(nonneg(l), "regions.lambda", l, "finite and >= 0")?;
             }
-            check(r.blend.is_finite() && (0.0..=1.0).contains(&r.blend), "regions.blend", r.blend, "in [0, 1]")?;
+            check(
+                r.blend.is_finite() && (0.0..=1.0).contains(&r.blend),
+                "regions.blend",
+                r.blend,
+                "in [0, 1]",
+            )?;
         }
         if let Acceleration::Anderson { m } = self.acceleration {
             check((1..=20).contains(&m), "acceleration.anderson.m", m, "in 1..=20")?;
@@ -388,15 +400,9 @@ mod tests {
         let bad = "orientation = { matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]] }";
         let err = toml::from_str::<Params>(bad).unwrap_err().to_string();
         assert!(err.contains("rotation"), "{err}");
-        let p = Params {
-            lambda: -1.0,
-            ..Params::default()
-        };
+        let p = Params { lambda: -1.0, ..Params::default() };
         assert!(matches!(p.validate(), Err(Error::InvalidParam { name: "lambda", .. })));
-        let p = Params {
-            lambda_map: Some(vec![0.1, f64::NAN]),
-            ..Params::default()
-        };
+        let p = Params { lambda_map: Some(vec![0.1, f64::NAN]), ..Params::default() };
         assert!(p.validate().is_err());
     }
 

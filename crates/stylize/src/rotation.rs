@@ -28,6 +28,12 @@ pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 /// converges only linearly, and such an `S` goes to the SVD anyway.
 const MAX_NEWTON: usize = 40;
 
+/// Newton stops after a step below this (for `|S|_F = 1`, where the root is of order 1).
+/// Convergence is quadratic at a root separated by the gap that [`MIN_ADJUGATE`] guarantees
+/// (at least about 2.5e-4), so the remaining error is about `step^2 / gap < 1e-16`; a much
+/// smaller threshold would never be met through the rounding noise of the quartic.
+const NEWTON_TOL: f64 = 1e-10;
+
 /// The fast path is trusted when the largest adjugate column of `N - lambda I` (for `|S|_F = 1`)
 /// has at least this norm. That column equals `prod_{j > 1} (lambda_j - lambda_1) q` and its
 /// error from a root error `delta` is about `delta / prod`, with `delta ~ 1e-16 / prod`; so
@@ -62,8 +68,7 @@ pub fn fit_rotation_horn(s: &Mat3) -> Option<Mat3> {
         [sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz],
     ];
     // det(N - x I) = x^4 + c2 x^2 + c1 x + c0 with c2 = -2 |S|_F^2 = -2, c1 = -8 det S.
-    let det_s = sxx * (syy * szz - syz * szy) - sxy * (syx * szz - syz * szx)
-        + sxz * (syx * szy - syy * szx);
+    let det_s = sxx * (syy * szz - syz * szy) - sxy * (syx * szz - syz * szx) + sxz * (syx * szy - syy * szx);
     let c2 = -2.0;
     let c1 = -8.0 * det_s;
     let c0 = det4(&n);
@@ -79,7 +84,7 @@ pub fn fit_rotation_horn(s: &Mat3) -> Option<Mat3> {
         }
         let step = p / dp;
         x -= step;
-        if step.abs() <= 1e-15 * x.abs().max(1e-3) {
+        if step.abs() <= NEWTON_TOL {
             converged = true;
             break;
         }
@@ -101,7 +106,7 @@ pub fn fit_rotation_horn(s: &Mat3) -> Option<Mat3> {
             best = k;
         }
     }
-    if !(best_norm2 >= MIN_ADJUGATE * MIN_ADJUGATE) {
+    if best_norm2.is_nan() || best_norm2 < MIN_ADJUGATE * MIN_ADJUGATE {
         return None;
     }
     let q = adj[best].map(|c| c / best_norm2.sqrt());
@@ -143,21 +148,9 @@ pub fn fit_rotation_svd(s: &Mat3) -> Mat3 {
 #[inline]
 fn quaternion_to_matrix([w, x, y, z]: [f64; 4]) -> Mat3 {
     [
-        [
-            w * w + x * x - y * y - z * z,
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-        ],
-        [
-            2.0 * (y * x + w * z),
-            w * w - x * x + y * y - z * z,
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (z * x - w * y),
-            2.0 * (z * y + w * x),
-            w * w - x * x - y * y + z * z,
-        ],
+        [w * w + x * x - y * y - z * z, 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+        [2.0 * (y * x + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x)],
+        [2.0 * (z * x - w * y), 2.0 * (z * y + w * x), w * w - x * x - y * y + z * z],
     ]
 }
 
@@ -292,11 +285,7 @@ mod tests {
     const ORACLE_TOL: f64 = 1e-9;
 
     fn max_diff(a: &Mat3, b: &Mat3) -> f64 {
-        a.iter()
-            .flatten()
-            .zip(b.iter().flatten())
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max)
+        a.iter().flatten().zip(b.iter().flatten()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
     }
 
     fn is_rotation(r: &Mat3) -> bool {
@@ -324,10 +313,7 @@ mod tests {
             "fit is less optimal than the SVD for {s:?}"
         );
         if separation(s) > 1e-6 {
-            assert!(
-                max_diff(&r, &oracle) < ORACLE_TOL,
-                "{s:?}: {r:?} vs {oracle:?}"
-            );
+            assert!(max_diff(&r, &oracle) < ORACLE_TOL, "{s:?}: {r:?} vs {oracle:?}");
         }
     }
 

@@ -35,6 +35,8 @@ pub struct Stylizer {
     stencil: Stencil,
     global: GlobalSolver,
     pinned: Vec<u32>,
+    /// The pinned vertices' input positions, written back bit for bit.
+    pinned_input: Vec<(u32, [f64; 3])>,
     admm: Admm,
     rho0: f64,
     max_iterations: usize,
@@ -59,24 +61,16 @@ impl Stylizer {
         }
         check_referenced(mesh)?;
         check_nondegenerate(mesh)?;
-        if let Some(map) = &params.lambda_map {
-            if map.len() != n {
-                return Err(Error::LengthMismatch {
-                    what: "lambda_map",
-                    expected: n,
-                    got: map.len(),
-                });
-            }
+        if let Some(map) = &params.lambda_map
+            && map.len() != n
+        {
+            return Err(Error::LengthMismatch { what: "lambda_map", expected: n, got: map.len() });
         }
 
         let normalization = Normalization::reference(mesh.positions());
         let rest: Vec<[f64; 3]> = mesh.positions().iter().map(|&p| normalization.apply(p)).collect();
-        let rest_mesh = mesh
-            .with_positions(rest)
-            .map_err(|_| Error::NonFinite {
-                stage: "rest geometry",
-                vertex: 0,
-            })?;
+        let rest_mesh =
+            mesh.with_positions(rest).map_err(|_| Error::NonFinite { stage: "rest geometry", vertex: 0 })?;
         let normals = geometry::vertex_normals(&rest_mesh);
         let areas = geometry::barycentric_areas(&rest_mesh);
 
@@ -102,23 +96,18 @@ impl Stylizer {
                 if let Some(l) = region.lambda {
                     lambda[vi] = (1.0 - region.blend) * lambda[vi] + region.blend * l;
                 }
-                if let Some(f) = frame {
-                    if region.blend >= 0.5 {
-                        frame_of[vi] = f;
-                    }
+                if let Some(f) = frame
+                    && region.blend >= 0.5
+                {
+                    frame_of[vi] = f;
                 }
             }
         }
         let kappa: Vec<f64> = lambda.iter().zip(&areas).map(|(l, a)| l * a).collect();
         let target = Cube::new(frames, frame_of, params.axis_weights);
 
-        let stencil = Stencil::new(&rest_mesh);
-        if let Some(e) = stencil
-            .p
-            .iter()
-            .chain(&stencil.g)
-            .position(|v| !v.iter().all(|x| x.is_finite()))
-        {
+        let stencil = Stencil::new(&rest_mesh, params.nonnegative_weights);
+        if let Some(e) = stencil.p.iter().chain(&stencil.g).position(|v| !v.iter().all(|x| x.is_finite())) {
             return Err(Error::NonFinite {
                 stage: "rest geometry",
                 vertex: stencil.cols[e % stencil.cols.len()] as usize,
@@ -150,6 +139,7 @@ impl Stylizer {
             target,
             stencil,
             global,
+            pinned_input: pinned.iter().map(|&p| (p, mesh.positions()[p as usize])).collect(),
             pinned,
             admm,
             rho0: params.rho0,
@@ -205,10 +195,7 @@ impl Stylizer {
                     });
                 }
                 if let Some(vi) = p.iter().position(|q| !q.iter().all(|x| x.is_finite())) {
-                    return Err(Error::NonFinite {
-                        stage: "initial positions",
-                        vertex: vi,
-                    });
+                    return Err(Error::NonFinite { stage: "initial positions", vertex: vi });
                 }
                 p.iter().map(|&q| self.normalization.apply(q)).collect()
             }
@@ -229,10 +216,7 @@ impl Stylizer {
             Acceleration::Anderson { m } => Some(Anderson::new(m, 3 * n)),
         };
 
-        let mut timings = Timings {
-            precompute: self.precompute_seconds,
-            ..Timings::default()
-        };
+        let mut timings = Timings { precompute: self.precompute_seconds, ..Timings::default() };
         let mut report = Report {
             iterations: 0,
             reldv: f64::INFINITY,
@@ -300,10 +284,7 @@ impl Stylizer {
             let (reldv, max_change) = relative_change(&u, &u_prev, rest)?;
             let energy = energy_arap + energy_cubeness;
             if !energy.is_finite() {
-                return Err(Error::NonFinite {
-                    stage: "global step",
-                    vertex: 0,
-                });
+                return Err(Error::NonFinite { stage: "global step", vertex: 0 });
             }
             last_energy = energy;
             report.iterations = iteration;
@@ -338,32 +319,27 @@ impl Stylizer {
                 timings.global += t.elapsed().as_secs_f64();
             }
         }
-        report.admm_iterations_mean =
-            admm_total as f64 / (n as f64 * report.iterations.max(1) as f64);
+        report.admm_iterations_mean = admm_total as f64 / (n as f64 * report.iterations.max(1) as f64);
         report.admm_not_converged = states.iter().filter(|s| !s.converged).count();
         timings.total = timings.precompute + start.elapsed().as_secs_f64();
         report.seconds = timings;
-        let positions = u.iter().map(|&q| self.normalization.invert(q)).collect();
+        let mut positions: Vec<[f64; 3]> = u.iter().map(|&q| self.normalization.invert(q)).collect();
+        for &(p, pos) in &self.pinned_input {
+            positions[p as usize] = pos;
+        }
         Ok(Stylized { positions, report })
     }
 }
 
 /// `(max|U - U_prev| / max|U - V|, max|U - U_prev|)`, infinity norms over all coordinates;
 /// errors on a non-finite coordinate.
-fn relative_change(
-    u: &[[f64; 3]],
-    u_prev: &[[f64; 3]],
-    rest: &[[f64; 3]],
-) -> Result<(f64, f64), Error> {
+fn relative_change(u: &[[f64; 3]], u_prev: &[[f64; 3]], rest: &[[f64; 3]]) -> Result<(f64, f64), Error> {
     let mut num = 0.0f64;
     let mut den = 0.0f64;
     for (vi, ((a, b), v)) in u.iter().zip(u_prev).zip(rest).enumerate() {
         for k in 0..3 {
             if !a[k].is_finite() {
-                return Err(Error::NonFinite {
-                    stage: "global step",
-                    vertex: vi,
-                });
+                return Err(Error::NonFinite { stage: "global step", vertex: vi });
             }
             num = num.max((a[k] - b[k]).abs());
             den = den.max((a[k] - v[k]).abs());
@@ -394,14 +370,9 @@ fn check_referenced(mesh: &TriMesh) -> Result<(), Error> {
 }
 
 fn check_nondegenerate(mesh: &TriMesh) -> Result<(), Error> {
-    let bad: Vec<usize> = (0..mesh.n_faces())
-        .filter(|&fi| geometry::is_degenerate(mesh, fi))
-        .collect();
+    let bad: Vec<usize> = (0..mesh.n_faces()).filter(|&fi| geometry::is_degenerate(mesh, fi)).collect();
     match bad.first() {
-        Some(&face) => Err(Error::DegenerateFace {
-            face,
-            count: bad.len(),
-        }),
+        Some(&face) => Err(Error::DegenerateFace { face, count: bad.len() }),
         None => Ok(()),
     }
 }
@@ -416,11 +387,7 @@ fn resolve_pins(mesh: &TriMesh, handles: &[Handle]) -> Result<Vec<u32>, Error> {
         let vi = match *h {
             Handle::Vertex(vi) => {
                 if vi >= n {
-                    return Err(Error::HandleOutOfRange {
-                        handle: hi,
-                        vertex: vi,
-                        n_vertices: n,
-                    });
+                    return Err(Error::HandleOutOfRange { handle: hi, vertex: vi, n_vertices: n });
                 }
                 vi
             }

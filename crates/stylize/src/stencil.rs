@@ -1,9 +1,10 @@
 //! The spokes-and-rims operators, precomputed once from the rest mesh.
 //!
 //! Symbols ([LJ19] eq. 1, algorithms.md section 1): for face `f` with corners `c`, the
-//! half-edge `e = (j, k)` opposite corner `o` has weight `h_e = cot(angle at o) / 2` (that
-//! face's share of the cotangent weight `w_jk`), rest vector `d_e = v_k - v_j` and deformed
-//! vector `d~_e = u_k - u_j`. Vertex `i`'s spokes and rims are the half-edges of its faces, and
+//! half-edge `e = (j, k)` has weight `h_e = w_jk = 1/2 (cot alpha + cot beta)`, the full
+//! cotangent weight of its edge (algorithms.md; this reading reproduces the reference's final
+//! energies to 1e-4, where each face's own half-cotangent gives 4% less), rest vector
+//! `d_e = v_k - v_j` and deformed vector `d~_e = u_k - u_j`. Vertex `i`'s spokes and rims are the half-edges of its faces, and
 //!
 //! ```text
 //! S_i = D_i W_i D~_i^T = sum_{f ∋ i} sum_{e ∈ f} h_e d_e d~_e^T = sum_{f ∋ i} sum_{c ∈ f} g_{f,c} u_c^T
@@ -20,10 +21,12 @@
 //!   demands).
 //!
 //! The energy's ARAP part then has the closed form
-//! `E_arap(U, R) = 3/2 (A + U^T L U) - 3 U . b(R)` with `A = sum_f sum_e h_e |d_e|^2` and `L` the
-//! cotangent Laplacian (see `energy.rs`).
+//! `E_arap(U, R) = 3/2 (A + U^T L' U) - 3 U . b(R)` with `A = sum_f sum_e h_e |d_e|^2` and `L'`
+//! the Laplacian with weights `sum_{f ∋ jk} h_e` (twice the cotangent Laplacian on interior
+//! edges, once on boundary edges), which is also the global step's matrix, so the global step
+//! minimises exactly this energy (see `energy.rs`).
 
-use cubist_mesh::{CsrMatrix, TriMesh, cotan_laplacian, geometry};
+use cubist_mesh::{CsrMatrix, TriMesh, cotan_laplacian};
 
 /// The operators `P`, `G` and `L` on one CSR pattern.
 #[derive(Debug, Clone)]
@@ -36,15 +39,15 @@ pub struct Stencil {
     pub p: Vec<[f64; 3]>,
     /// `G_im` per entry.
     pub g: Vec<[f64; 3]>,
-    /// The cotangent Laplacian `L_im` (positive semi-definite convention) per entry.
+    /// The energy's Laplacian `L'_im` (positive semi-definite, see the module doc) per entry.
     pub lap: Vec<f64>,
-    /// `A = sum_f sum_e h_e |d_e|^2 = V^T L V`, the rest part of the ARAP energy.
+    /// `A = sum_f sum_e h_e |d_e|^2 = V^T L' V`, the rest part of the ARAP energy.
     pub rest_quadratic: f64,
 }
 
 impl Stencil {
     /// Builds the operators for `mesh` (the rest mesh in the normalised frame).
-    pub fn new(mesh: &TriMesh) -> Self {
+    pub fn new(mesh: &TriMesh, nonnegative_weights: bool) -> Self {
         let lap: CsrMatrix = cotan_laplacian(mesh);
         let n = mesh.n_vertices();
         let offsets: Vec<u32> = lap.offsets.iter().map(|&o| o as u32).collect();
@@ -60,17 +63,28 @@ impl Stencil {
                 Err(_) => unreachable!("pair ({r}, {c}) of a face is not in the Laplacian"),
             }
         };
-        for (fi, f) in mesh.faces().iter().enumerate() {
-            let cot = geometry::face_cotangents(mesh, fi);
+        let mut lap_half = vec![0.0; lap.nnz()];
+        for f in mesh.faces() {
             let v = f.map(|x| pos[x as usize]);
+            // Each half-edge (c, c1) carries the full cotangent weight of its edge.
+            // With `nonnegative_weights` a negative weight (an edge whose opposite angles sum
+            // past 180 degrees) counts as zero, which keeps the ARAP energy bounded below.
+            let w: [f64; 3] = [0, 1, 2].map(|c| {
+                let w = -lap.values[entry(f[c] as usize, f[(c + 1) % 3] as usize)];
+                if nonnegative_weights { w.max(0.0) } else { w }
+            });
             let mut corner = [[0.0; 3]; 3];
             for c in 0..3 {
                 let (c1, c2) = ((c + 1) % 3, (c + 2) % 3);
-                // Edge (c, c1) is opposite corner c2, edge (c, c2) opposite corner c1.
-                let (h1, h2) = (0.5 * cot[c2], 0.5 * cot[c1]);
-                corner[c] = [0, 1, 2].map(|k| h1 * (v[c][k] - v[c1][k]) + h2 * (v[c][k] - v[c2][k]));
+                // Half-edge (c, c1) has weight w[c]; half-edge (c2, c) has weight w[c2].
+                corner[c] = [0, 1, 2].map(|k| w[c] * (v[c][k] - v[c1][k]) + w[c2] * (v[c][k] - v[c2][k]));
                 let d: [f64; 3] = [0, 1, 2].map(|k| v[c1][k] - v[c][k]);
-                rest_quadratic += 0.5 * cot[c2] * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+                rest_quadratic += w[c] * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+                let (a, b) = (f[c] as usize, f[c1] as usize);
+                lap_half[entry(a, b)] -= w[c];
+                lap_half[entry(b, a)] -= w[c];
+                lap_half[entry(a, a)] += w[c];
+                lap_half[entry(b, b)] += w[c];
             }
             for a in 0..3 {
                 for b in 0..3 {
@@ -83,14 +97,7 @@ impl Stencil {
             }
         }
         debug_assert_eq!(offsets.len(), n + 1);
-        Self {
-            offsets,
-            cols: lap.cols,
-            p,
-            g,
-            lap: lap.values,
-            rest_quadratic,
-        }
+        Self { offsets, cols: lap.cols, p, g, lap: lap_half, rest_quadratic }
     }
 
     /// The entry range of row `i`.

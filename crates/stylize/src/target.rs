@@ -92,12 +92,7 @@ impl Cube {
         debug_assert!(!frames.is_empty());
         debug_assert!(frame_of.iter().all(|&f| (f as usize) < frames.len()));
         let identity = frame_of.is_empty() && frames[0] == rotation::IDENTITY;
-        Self {
-            frames,
-            frame_of,
-            axis_weights,
-            identity,
-        }
+        Self { frames, frame_of, axis_weights, identity }
     }
 
     #[inline]
@@ -114,20 +109,12 @@ impl Target for Cube {
 
     #[inline]
     fn split(&self, vi: usize, rn: [f64; 3]) -> [f64; 3] {
-        if self.identity {
-            rn
-        } else {
-            rotation::mul_transpose_vec(self.frame(vi), rn)
-        }
+        if self.identity { rn } else { rotation::mul_transpose_vec(self.frame(vi), rn) }
     }
 
     #[inline]
     fn lift(&self, vi: usize, y: [f64; 3]) -> [f64; 3] {
-        if self.identity {
-            y
-        } else {
-            rotation::mul_vec(self.frame(vi), y)
-        }
+        if self.identity { y } else { rotation::mul_vec(self.frame(vi), y) }
     }
 
     /// Soft thresholding per entry with threshold `t w_k` (algorithms.md's `shrink`).
@@ -164,9 +151,7 @@ mod tests {
 
     #[test]
     fn lift_is_the_adjoint_of_split() {
-        let q = crate::Orientation::from_euler_deg([10.0, 20.0, 30.0])
-            .unwrap()
-            .matrix();
+        let q = crate::Orientation::from_euler_deg([10.0, 20.0, 30.0]).unwrap().matrix();
         let cube = Cube::new(vec![q], vec![], [1.0; 3]);
         let x = [0.3, -0.2, 0.9];
         let y = [0.1, 0.5, -0.4];

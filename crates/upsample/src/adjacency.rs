@@ -38,9 +38,10 @@ impl FaceLists {
             let c = history.collapse(i);
             let (s, t) = (c.kept as usize, c.removed as usize);
             let n_renamed = history.renamed_corners(i).len() as u32;
-            degree[s] = degree[s]
-                .checked_sub(n_renamed)
-                .ok_or(Error::Inconsistent { collapse: i, what: "more renamed corners than faces at kept" })?;
+            degree[s] = degree[s].checked_sub(n_renamed).ok_or(Error::Inconsistent {
+                collapse: i,
+                what: "more renamed corners than faces at kept",
+            })?;
             degree[t] += n_renamed;
             for r in history.removed_faces(i) {
                 for &v in &r.corners {

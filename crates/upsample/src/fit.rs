@@ -136,7 +136,7 @@ pub(crate) fn fit_affine(points: &[Point], stencil: &[u32], prior: &Mat3, cond: 
 pub(crate) fn solve_regularized(c: &Mat3, m: &Mat3, prior: &Mat3, cond: &Conditioning) -> (Mat3, FitKind) {
     let trace = c[0][0] + c[1][1] + c[2][2];
     // NaN-safe: a non-positive or NaN spread is degenerate.
-    if !(trace > cond.floor) {
+    if trace.is_nan() || trace <= cond.floor {
         return (*prior, FitKind::Degenerate);
     }
     let det = det(c);
@@ -220,19 +220,19 @@ pub(crate) fn symmetric_eigenvalues(c: &Mat3) -> [f64; 3] {
     let q = trace / 3.0;
     let d = [c[0][0] - q, c[1][1] - q, c[2][2] - q];
     let p2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 2.0 * p1;
-    if !(p2 > 0.0) {
+    if p2.is_nan() || p2 <= 0.0 {
         let q = q.max(0.0);
         return [q, q, q];
     }
     let p = (p2 / 6.0).sqrt();
-    let b = [[d[0] / p, c[0][1] / p, c[0][2] / p], [c[1][0] / p, d[1] / p, c[1][2] / p], [
-        c[2][0] / p,
-        c[2][1] / p,
-        d[2] / p,
-    ]];
+    let b = [
+        [d[0] / p, c[0][1] / p, c[0][2] / p],
+        [c[1][0] / p, d[1] / p, c[1][2] / p],
+        [c[2][0] / p, c[2][1] / p, d[2] / p],
+    ];
     let r = (0.5 * det(&b)).clamp(-1.0, 1.0);
     let sigma1 = (q + 2.0 * p * (r.acos() / 3.0).cos()).max(0.0);
-    if !(sigma1 > 0.0) {
+    if sigma1.is_nan() || sigma1 <= 0.0 {
         return [0.0; 3];
     }
     let sum = (trace - sigma1).max(0.0);
@@ -260,7 +260,7 @@ fn null_vector(c: &Mat3, sigma: f64, scale: f64) -> Option<Vec3> {
     }
     // The cross products scale as (sigma_1 - sigma)(sigma_2 - sigma); below 1e-10 of sigma_1^2 the
     // rows are too nearly parallel to give a direction to better than rounding.
-    if !(best_len2 > (1e-10 * scale * scale).powi(2)) {
+    if best_len2.is_nan() || best_len2 <= (1e-10 * scale * scale).powi(2) {
         return None;
     }
     let inv = 1.0 / best_len2.sqrt();
@@ -277,7 +277,7 @@ pub(crate) fn symmetric_eigen(mut a: Mat3) -> ([f64; 3], Mat3) {
     for _sweep in 0..16 {
         let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
         let diag = a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2];
-        if !(off > 1e-32 * diag) {
+        if off.is_nan() || off <= 1e-32 * diag {
             break;
         }
         for (p, q) in [(0, 1), (0, 2), (1, 2)] {
@@ -394,7 +394,8 @@ mod tests {
     fn affine_data_are_reproduced_on_full_and_flat_stencils_with_an_exact_prior() {
         let a_true = [[2.0, 0.3, -0.1], [-0.2, 0.5, 0.7], [0.4, -0.6, 1.5]];
         let wrong = [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 3.0]];
-        let full: Vec<Vec3> = vec![[0.0; 3], [1.0, 0.1, 0.0], [0.0, 1.0, 0.2], [0.3, 0.2, 1.0], [1.0, 1.0, 1.0]];
+        let full: Vec<Vec3> =
+            vec![[0.0; 3], [1.0, 0.1, 0.0], [0.0, 1.0, 0.2], [0.3, 0.2, 1.0], [1.0, 1.0, 1.0]];
         let flat: Vec<Vec3> = vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
         let probe = [0.3, -0.4, 0.8];
         for (pts, prior) in [(&full, wrong), (&flat, a_true)] {

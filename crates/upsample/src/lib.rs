@@ -22,6 +22,26 @@
 //!   every non-rigid affine map; see the `fit` module.
 //! - A vertex keeps the map and position its split gave it ([`TransformUpdate::Kept`]);
 //!   refitting the neighbours after each split ([`TransformUpdate::Refit`]) smooths creases.
+//! - `refine_iterations > 0` runs that many full-resolution `cubist-stylize` iterations
+//!   warm-started from the upsampled positions.
+//!
+//! # Measured: Kept against Refit
+//! Pipeline (cubist-decimate to N, cubist-stylize defaults, upsample) against stylizing the
+//! full mesh directly (`examples/compare.rs`; per-vertex distance in % of the diagonal, faces
+//! whose normal turns > 30 degrees from the direct run, cubeness = area within 5 degrees of an
+//! axis normal):
+//!
+//! | mesh, N | mean / max dist Kept | Refit | normals > 30 Kept | Refit | cubeness Kept | Refit | direct |
+//! |---|---|---|---|---|---|---|---|
+//! | rocker-arm 5k | 1.96 / 7.0 | 1.96 / 6.0 | 0.90 % | 0.61 % | 0.299 | 0.285 | 0.389 |
+//! | bumpy 20k | 1.12 / 2.09 | 1.12 / 2.05 | 0 | 0 | 0.568 | 0.562 | 0.547 |
+//! | bunny 5k | 3.61 / 9.7 | 3.61 / 8.8 | 7.9 % | 9.5 % | 0.101 | 0.095 | 0.378 |
+//! | bunny 20k | 2.42 / 6.0 | 2.41 / 4.7 | 3.2 % | 3.1 % | 0.238 | 0.227 | 0.378 |
+//!
+//! The two agree to a few percent everywhere: the gap to the direct run is the coarse
+//! stylization's, not the upsampler's. Refit is slightly smoother (lower max distance) but
+//! always less cubic, spreads a rigid piece's boundary several times further into it (see
+//! `tests/upsample.rs`) and costs 4-8x the time, so Kept is the default.
 //!
 //! # Cost
 //! O(history) time with one small fit per split and no allocation during the replay; memory is

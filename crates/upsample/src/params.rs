@@ -53,9 +53,9 @@ pub struct Params {
 
 impl Default for Params {
     fn default() -> Self {
-        // 1e-3 is this crate's choice (MS11 do not regularise): measured in the crate docs,
-        // fine stencils on smooth scans have thickness ratios sigma_3 / sigma_1 of 1e-5..1e-4
-        // and are regularised, coarse stencils (5k faces) mostly are not.
+        // 1e-3 is this crate's choice (MS11 do not regularise): one-rings of fine levels on
+        // smooth scans are thinner than that and take their normal column from the coarser
+        // fit (84 % of the fits on igea-loop-1m), while coarse one-rings mostly span 3-D.
         Self {
             regularization: 1e-3,
             transform: TransformUpdate::default(),

@@ -201,8 +201,9 @@ impl<'h> Replay<'h> {
         }
         let diagonal = Aabb::of(coarse_rest.positions()).map_or(0.0, |b| b.diagonal());
         let floor = (FLOOR_REL * diagonal).powi(2).max(f64::MIN_POSITIVE);
-        let mut report = Report::default();
-        report.working_bytes = nv * (48 + 72 + 4 + 1 + 24) + nf * 12 + lists.heap_bytes();
+        // Points, maps, visit stamps, alive flags and the output positions per vertex; faces.
+        let working_bytes = nv * (48 + 72 + 4 + 1 + 24) + nf * 12 + lists.heap_bytes();
+        let report = Report { working_bytes, ..Report::default() };
         Ok(Self {
             history,
             transform: params.transform,
@@ -229,8 +230,7 @@ impl<'h> Replay<'h> {
     /// that piece's motion exactly.
     fn fit_coarse_maps(&mut self) {
         let global_cond = Conditioning { tau: GLOBAL_TAU, floor: self.cond.floor };
-        let global =
-            fit_affine(&self.points, &self.coarse_vertices, &IDENTITY, &global_cond);
+        let global = fit_affine(&self.points, &self.coarse_vertices, &IDENTITY, &global_cond);
         self.count(&global);
         for ci in 0..self.coarse_vertices.len() {
             let v = self.coarse_vertices[ci] as usize;
@@ -282,7 +282,10 @@ impl<'h> Replay<'h> {
         let c = history.collapse(i);
         let (s, t) = (c.kept as usize, c.removed as usize);
         if !self.alive[s] || self.alive[t] {
-            return Err(Error::Inconsistent { collapse: i, what: "kept vertex missing or removed vertex present" });
+            return Err(Error::Inconsistent {
+                collapse: i,
+                what: "kept vertex missing or removed vertex present",
+            });
         }
         self.gather_stencil(s);
         let fit = fit_affine(&self.points, &self.stencil, &self.linear[s], &self.cond);

@@ -37,8 +37,8 @@ fn check(full: &TriMesh, name: &str) {
     let b = [0.5, -2.0, 1.0];
     let map = |p: &[f64; 3]| [0, 1, 2].map(|r| a[r][0] * p[0] + a[r][1] * p[1] + a[r][2] * p[2] + b[r]);
 
-    let out = upsample(&dec.history, coarse, coarse.positions(), &Params::default(), &mut |_, _| {})
-        .expect(name);
+    let out =
+        upsample(&dec.history, coarse, coarse.positions(), &Params::default(), &mut |_, _| {}).expect(name);
     assert_eq!(out.faces, full.faces(), "{name}: faces");
     let err = max_diff(&out.positions, full.positions());
     assert!(err <= EXACT_REL * diagonal(full), "{name}: identity off by {err}");

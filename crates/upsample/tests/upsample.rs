@@ -1,6 +1,8 @@
 //! The upsampler's contract (issue 5): identity and affine deformations come back exactly,
 //! rigid pieces stay rigid, and the output has the full mesh's faces and vertex order.
 
+#![allow(clippy::unwrap_used)] // test helpers outside #[test] functions
+
 mod common;
 
 use common::{decimate, diagonal, max_diff};
@@ -132,3 +134,18 @@ fn progress_reaches_the_total() {
     assert_eq!(last, (h.len(), h.len()));
 }
 
+#[test]
+fn refinement_runs_warm_started_full_resolution_iterations() {
+    let full = shapes::icosphere(3);
+    let h = decimate(&full, 200);
+    let coarse = h.coarse_mesh(&full).unwrap();
+    let styl = cubist_stylize::stylize(&coarse, &cubist_stylize::Params::default()).unwrap();
+    let plain = upsample(&h, &coarse, &styl.positions, &Params::default(), &mut |_, _| {}).unwrap();
+    let params = Params { refine_iterations: 2, ..Params::default() };
+    let refined = upsample(&h, &coarse, &styl.positions, &params, &mut |_, _| {}).unwrap();
+    assert_eq!(plain.report.refine_iterations, 0);
+    assert!((1..=2).contains(&refined.report.refine_iterations), "{:?}", refined.report);
+    assert_eq!(refined.faces, full.faces());
+    let moved = max_diff(&plain.positions, &refined.positions);
+    assert!(moved > 0.0 && moved < 0.2 * diagonal(&full), "refinement moved by {moved}");
+}

@@ -34,7 +34,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         Some(t) if !(t.is_finite() && t >= 0.0) => {
             anyhow::bail!("--weld: tolerance must be a finite number >= 0, got {t}")
         }
-        Some(t) if t == 0.0 => Weld::Exact,
+        Some(0.0) => Weld::Exact,
         Some(t) => Weld::Relative(t),
     };
     // Fail on a bad output extension before reading a large input.

@@ -69,13 +69,16 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     };
     let bar = ctx.bar(0, "decimate");
     let started = std::time::Instant::now();
-    let out = cubist_decimate::decimate(&mesh, &params, &mut |done, total| {
+    let mut out = cubist_decimate::decimate(&mesh, &params, &mut |done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     })
     .with_context(|| format!("decimating {}", args.input.display()))?;
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
+    // With the coarse rest positions the history file alone, plus any deformed copy of the
+    // coarse mesh, is enough for `cubist upsample`.
+    out.history.set_coarse_positions(out.coarse.positions()).context("recording the coarse positions")?;
     cubist_io::write_mesh(&args.output, &out.coarse, &cubist_io::WriteOptions::default())?;
     if let Some(h) = &args.history {
         cubist_io::write_atomically(h, |w| out.history.write_to(w).map_err(std::io::Error::other))

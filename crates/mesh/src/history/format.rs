@@ -4,11 +4,12 @@
 //! magic      8 bytes  "CUBHIST\0"
 //! version    u32      HISTORY_VERSION
 //! n_full_vertices u32, n_full_faces u32
-//! n_collapses u64, n_removed_faces u64, n_renamed_corners u64
+//! n_collapses u64, n_removed_faces u64, n_renamed_corners u64, n_coarse_positions u64
 //! collapses  n_collapses x (kept u32, removed u32, kept_before 3xf64, removed_position 3xf64,
 //!                           kept_after 3xf64, error f64, n_removed u32, n_renamed u32)
 //! removed    n_removed_faces x (face u32, corners 3xu32)
 //! renamed    n_renamed_corners x u32
+//! coarse     n_coarse_positions x 3xf64   (0 or the coarse vertex count)
 //! checksum   u32      CRC-32 of everything before it
 //! ```
 //! The header's counts fix the file's exact length, which is checked before anything is
@@ -24,7 +25,7 @@ pub const HISTORY_MAGIC: [u8; 8] = *b"CUBHIST\0";
 /// The format version this build writes and reads. Bump on any layout change.
 pub const HISTORY_VERSION: u32 = 1;
 
-const HEADER_BYTES: usize = 8 + 4 + 4 + 4 + 8 * 3;
+const HEADER_BYTES: usize = 8 + 4 + 4 + 4 + 8 * 4;
 const COLLAPSE_BYTES: usize = 4 + 4 + 8 * 10 + 4 + 4;
 const REMOVED_BYTES: usize = 16;
 
@@ -39,13 +40,20 @@ impl History {
                 + self.collapses.len() * COLLAPSE_BYTES
                 + self.removed_faces.len() * REMOVED_BYTES
                 + self.renamed_corners.len() * 4
+                + self.coarse_positions.len() * 24
                 + 4,
         );
         buf.extend_from_slice(&HISTORY_MAGIC);
         buf.extend_from_slice(&HISTORY_VERSION.to_le_bytes());
         buf.extend_from_slice(&self.n_full_vertices.to_le_bytes());
         buf.extend_from_slice(&self.n_full_faces.to_le_bytes());
-        for n in [self.collapses.len(), self.removed_faces.len(), self.renamed_corners.len()] {
+        let counts = [
+            self.collapses.len(),
+            self.removed_faces.len(),
+            self.renamed_corners.len(),
+            self.coarse_positions.len(),
+        ];
+        for n in counts {
             buf.extend_from_slice(&(n as u64).to_le_bytes());
         }
         for (i, c) in self.collapses.iter().enumerate() {
@@ -66,6 +74,9 @@ impl History {
         }
         for c in &self.renamed_corners {
             buf.extend_from_slice(&c.to_le_bytes());
+        }
+        for x in self.coarse_positions.iter().flatten() {
+            buf.extend_from_slice(&x.to_le_bytes());
         }
         let crc = crc32fast::hash(&buf);
         buf.extend_from_slice(&crc.to_le_bytes());
@@ -109,10 +120,11 @@ impl History {
         }
         let n_full_vertices = cur.u32();
         let n_full_faces = cur.u32();
-        let (nc, nr, nn) = (cur.u64(), cur.u64(), cur.u64());
+        let (nc, nr, nn, np) = (cur.u64(), cur.u64(), cur.u64(), cur.u64());
         let expected = (nc as u128) * COLLAPSE_BYTES as u128
             + (nr as u128) * REMOVED_BYTES as u128
             + (nn as u128) * 4
+            + (np as u128) * 24
             + (HEADER_BYTES + 4) as u128;
         if expected != bytes.len() as u128 {
             return Err(fmt(format!(
@@ -127,7 +139,7 @@ impl History {
             return Err(fmt("checksum mismatch: the file is corrupted".into()));
         }
         // The length check bounds every count by the file size, so these allocations are safe.
-        let (nc, nr, nn) = (nc as usize, nr as usize, nn as usize);
+        let (nc, nr, nn, np) = (nc as usize, nr as usize, nn as usize, np as usize);
         let mut h = History {
             n_full_vertices,
             n_full_faces,
@@ -136,6 +148,7 @@ impl History {
             removed_faces: Vec::with_capacity(nr),
             renamed_offsets: Vec::with_capacity(nc + 1),
             renamed_corners: Vec::with_capacity(nn),
+            coarse_positions: Vec::with_capacity(np),
         };
         h.removed_offsets.push(0);
         h.renamed_offsets.push(0);
@@ -174,6 +187,9 @@ impl History {
         }
         for _ in 0..nn {
             h.renamed_corners.push(cur.u32());
+        }
+        for _ in 0..np {
+            h.coarse_positions.push([cur.f64(), cur.f64(), cur.f64()]);
         }
         h.validate()?;
         Ok(h)

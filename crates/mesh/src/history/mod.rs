@@ -116,6 +116,11 @@ pub struct History {
     renamed_offsets: Vec<u32>,
     /// Renamed corners as `face * 3 + corner` in full numbering.
     renamed_corners: Vec<u32>,
+    /// Rest positions of the coarse mesh's vertices (coarse order), or empty when not
+    /// recorded. With them the history alone (plus a deformed copy of the coarse mesh, which
+    /// brings the coarse faces) is enough to upsample: vertices that no collapse touched have
+    /// their rest positions nowhere else.
+    coarse_positions: Vec<[f64; 3]>,
 }
 
 impl History {
@@ -129,7 +134,31 @@ impl History {
             removed_faces: Vec::new(),
             renamed_offsets: vec![0],
             renamed_corners: Vec::new(),
+            coarse_positions: Vec::new(),
         }
+    }
+
+    /// Records the coarse mesh's rest positions (coarse order), completing the history so that
+    /// upsampling needs nothing else from the decimation.
+    ///
+    /// # Errors
+    /// [`HistoryError::MeshMismatch`] when the count is not the coarse vertex count.
+    pub fn set_coarse_positions(&mut self, positions: &[[f64; 3]]) -> Result<(), HistoryError> {
+        if positions.len() != self.n_coarse_vertices() {
+            return Err(HistoryError::MeshMismatch {
+                what: "coarse vertex count",
+                expected: self.n_coarse_vertices(),
+                got: positions.len(),
+            });
+        }
+        self.coarse_positions = positions.to_vec();
+        Ok(())
+    }
+
+    /// The coarse mesh's rest positions, when recorded ([`History::set_coarse_positions`]).
+    pub fn coarse_positions(&self) -> Option<&[[f64; 3]]> {
+        (!self.coarse_positions.is_empty() || self.n_coarse_vertices() == 0)
+            .then_some(&self.coarse_positions[..])
     }
 
     /// Appends a collapse. `renamed_corners` are `face * 3 + corner` in full numbering: the
@@ -242,6 +271,19 @@ impl History {
             || self.renamed_offsets[n] as usize != self.renamed_corners.len()
         {
             return Err(HistoryError::Format("offset table does not cover its buffer".into()));
+        }
+        if !self.coarse_positions.is_empty() {
+            if self.coarse_positions.len() != nv.saturating_sub(n) {
+                return Err(HistoryError::Format(
+                    "coarse positions do not match the coarse vertex count".into(),
+                ));
+            }
+            if !self.coarse_positions.iter().flatten().all(|x| x.is_finite()) {
+                return Err(HistoryError::Format("non-finite coarse position".into()));
+            }
+        }
+        if n > nv {
+            return Err(HistoryError::Format(format!("{n} collapses for {nv} vertices")));
         }
         let mut vertex_gone = vec![false; nv];
         let mut face_gone = vec![false; nf];
@@ -383,6 +425,11 @@ mod tests {
         for (kept, removed) in [(8u32, 9u32), (22, 23), (10, 11), (24, 25), (8, 15)] {
             collapse(&mut p, &mut f, &mut alive, &mut h, kept, removed);
         }
+        let coarse = h.coarse_mesh(&full).unwrap();
+        assert!(h.coarse_positions().is_none());
+        h.set_coarse_positions(coarse.positions()).unwrap();
+        assert_eq!(h.coarse_positions(), Some(coarse.positions()));
+        assert!(h.set_coarse_positions(&coarse.positions()[1..]).is_err());
         (full, h)
     }
 

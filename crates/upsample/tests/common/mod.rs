@@ -1,7 +1,7 @@
 //! Test helpers: a small greedy decimator that records a [`History`], independent of
 //! `cubist-decimate`, so the upsampler's tests exercise long histories on procedural meshes.
 
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used)]
 
 use cubist_mesh::math::{cross, dot, norm, sub};
 use cubist_mesh::{Collapse, Edges, History, RemovedFace, TriMesh};

@@ -1,0 +1,171 @@
+//! `cubist run CONFIG [--from STAGE] [--until STAGE] [--force] [--set K=V]... [--report FILE]
+//! [--threads N] [-v]`: runs a TOML pipeline with cached stages and prints a table of what
+//! each stage cost.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use cubist_pipeline::{Config, Observer, RunOptions, RunReport, Stage, StageReport};
+use indicatif::ProgressBar;
+
+use crate::progress::Context;
+
+/// Arguments of `cubist run`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The pipeline config (TOML); see configs/reference.toml for every field.
+    pub config: PathBuf,
+    /// Recompute this stage and the later ones; the earlier ones must be in the cache
+    /// (load, clean, decimate, stylize, upsample, write).
+    #[arg(long, value_name = "STAGE")]
+    pub from: Option<Stage>,
+    /// Stop after this stage.
+    #[arg(long, value_name = "STAGE")]
+    pub until: Option<Stage>,
+    /// Recompute every stage, replacing cached entries.
+    #[arg(long)]
+    pub force: bool,
+    /// Override a config value, e.g. `--set stylize.lambda=0.4` (repeatable; type-checked).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Write the run report as JSON to this file (default: `[report] path`, if set).
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
+    /// Worker threads (default: all cores, or RAYON_NUM_THREADS).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// More detail: cache keys and per-stage lines as they finish.
+    #[arg(short, long, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+}
+
+/// Draws one progress bar per stage and prints warnings above it.
+pub struct Bars<'a> {
+    ctx: &'a Context,
+    verbose: u8,
+    bar: Option<ProgressBar>,
+}
+
+impl<'a> Bars<'a> {
+    /// Bars drawn according to `ctx`.
+    pub fn new(ctx: &'a Context, verbose: u8) -> Self {
+        Self { ctx, verbose, bar: None }
+    }
+}
+
+impl Observer for Bars<'_> {
+    fn stage_started(&mut self, stage: Stage, computing: bool) {
+        let bar = self.ctx.bar(0, stage.name());
+        bar.set_message(if computing { "computing" } else { "reading the cache" });
+        self.bar = Some(bar);
+    }
+
+    fn progress(&mut self, _stage: Stage, done: u64, total: u64) {
+        if let Some(b) = &self.bar {
+            b.set_length(total.max(done));
+            b.set_position(done);
+        }
+    }
+
+    fn stage_finished(&mut self, report: &StageReport) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+        if self.verbose > 0 && !self.ctx.quiet {
+            let key = report.key.as_deref().map_or("", |k| &k[..16]);
+            eprintln!(
+                "  {:<9} {:<9} {:>9}  {key}",
+                report.stage.name(),
+                report.cache.name(),
+                seconds(report.wall_s)
+            );
+        }
+    }
+
+    fn warning(&mut self, message: &str) {
+        match &self.bar {
+            Some(b) => b.suspend(|| eprintln!("warning: {message}")),
+            None => eprintln!("warning: {message}"),
+        }
+    }
+}
+
+/// Seconds with a unit, short.
+pub fn seconds(s: f64) -> String {
+    if s < 1.0 { format!("{:.1} ms", s * 1e3) } else { format!("{s:.2} s") }
+}
+
+fn mib(b: Option<u64>) -> String {
+    b.map_or_else(|| "-".to_owned(), |b| format!("{:.0}", b as f64 / (1024.0 * 1024.0)))
+}
+
+fn count(c: Option<usize>) -> String {
+    c.map_or_else(|| "-".to_owned(), |c| c.to_string())
+}
+
+/// The terminal table of a run report.
+pub fn table(r: &RunReport, verbose: u8) -> String {
+    let mut out = format!(
+        "{:<9} {:<9} {:>9} {:>8} {:>6} {:>9} {:>9} {:>7} {:>10}  {:>5}\n",
+        "stage", "cache", "wall", "cpu", "MiB", "faces in", "faces out", "iters", "energy", "share"
+    );
+    let total: f64 = r.stages.iter().map(|s| s.wall_s).sum::<f64>().max(1e-12);
+    for s in &r.stages {
+        out.push_str(&format!(
+            "{:<9} {:<9} {:>9} {:>8} {:>6} {:>9} {:>9} {:>7} {:>10}  {:>4.0}%\n",
+            s.stage.name(),
+            s.cache.name(),
+            seconds(s.wall_s),
+            s.cpu_s.map_or_else(|| "-".to_owned(), |c| format!("{c:.2} s")),
+            mib(s.peak_rss_bytes),
+            count(s.counts.faces_in),
+            count(s.counts.faces_out),
+            count(s.counts.iterations),
+            s.counts.energy.map_or_else(|| "-".to_owned(), |e| format!("{e:.4e}")),
+            100.0 * s.wall_s / total,
+        ));
+    }
+    out.push_str(&format!(
+        "total {} (prepare {}), cpu {}, peak {} MiB, {} threads\n",
+        seconds(r.wall_s),
+        seconds(r.prepare_s),
+        r.cpu_s.map_or_else(|| "-".to_owned(), |c| format!("{c:.2} s")),
+        mib(r.peak_rss_bytes),
+        r.threads
+    ));
+    if let Some(o) = &r.output {
+        out.push_str(&format!("wrote {}\n", o.display()));
+    }
+    if verbose > 0 {
+        out.push_str(&format!(
+            "input {} (blake3 {})\ncache {}\n",
+            r.input.display(),
+            r.input_hash,
+            r.cache_dir.display()
+        ));
+    }
+    out
+}
+
+/// Writes a JSON report atomically.
+pub fn write_report<T: serde::Serialize>(path: &std::path::Path, report: &T) -> anyhow::Result<()> {
+    let text = serde_json::to_vec_pretty(report)?;
+    cubist_io::write_atomically(path, |w| std::io::Write::write_all(w, &text))
+        .with_context(|| format!("writing the report {}", path.display()))
+}
+
+/// Runs `cubist run`.
+pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
+    let config = Config::load(&args.config, &args.set)?;
+    let options = RunOptions { from: args.from, until: args.until, force: args.force };
+    let mut bars = Bars::new(ctx, args.verbose);
+    let report =
+        cubist_pipeline::with_threads(args.threads, || cubist_pipeline::run(&config, &options, &mut bars))??;
+    if let Some(path) = args.report.or_else(|| config.report_path()) {
+        write_report(&path, &report)?;
+    }
+    if !ctx.quiet {
+        print!("{}", table(&report, args.verbose));
+    }
+    Ok(())
+}

@@ -1,0 +1,83 @@
+//! `cubist study STUDY.toml [--threads N] [-v]`: runs a parameter sweep and writes CSV, JSON
+//! and an SVG plot of the time per stage (see `cubist_pipeline::study` for the procedure).
+
+use std::path::PathBuf;
+
+use cubist_pipeline::study::{Study, StudyObserver};
+use cubist_pipeline::{Observer, RunReport, Stage, StageReport};
+
+use crate::commands::run::{Bars, seconds};
+use crate::progress::Context;
+
+/// Arguments of `cubist study`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The study file (TOML): `base`, `repeat`, `out`, `set` and a `[sweep]` table.
+    pub study: PathBuf,
+    /// Worker threads (default: all cores, or RAYON_NUM_THREADS).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Print a line per run.
+    #[arg(short, long, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+}
+
+struct Runs<'a> {
+    bars: Bars<'a>,
+    ctx: &'a Context,
+    verbose: u8,
+    label: String,
+}
+
+impl Observer for Runs<'_> {
+    fn stage_started(&mut self, stage: Stage, computing: bool) {
+        self.bars.stage_started(stage, computing);
+    }
+    fn progress(&mut self, stage: Stage, done: u64, total: u64) {
+        self.bars.progress(stage, done, total);
+    }
+    fn stage_finished(&mut self, report: &StageReport) {
+        self.bars.stage_finished(report);
+    }
+    fn warning(&mut self, message: &str) {
+        self.bars.warning(message);
+    }
+}
+
+impl StudyObserver for Runs<'_> {
+    fn run_started(&mut self, pass: &str, repeat: usize, combination: usize, set: &[String]) {
+        let swept: Vec<&String> =
+            set.iter().filter(|s| !s.starts_with("cache.") && !s.starts_with("output.")).collect();
+        self.label = format!(
+            "{pass} {repeat} #{combination} {}",
+            swept.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(" ")
+        );
+    }
+    fn run_finished(&mut self, report: &RunReport) {
+        if self.verbose > 0 && !self.ctx.quiet {
+            eprintln!("{:<60} {}", self.label, seconds(report.wall_s));
+        }
+    }
+}
+
+/// Runs `cubist study`.
+pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
+    let study = Study::load(&args.study)?;
+    let mut obs = Runs { bars: Bars::new(ctx, 0), ctx, verbose: args.verbose, label: String::new() };
+    let report = cubist_pipeline::with_threads(args.threads, || study.run(&mut obs))??;
+    if !ctx.quiet {
+        let keys: Vec<&str> = report.sweeps.iter().map(|s| s.key.as_str()).collect();
+        println!("{:<40} {:>12} {:>12}", keys.join(" x "), "cold total", "warm total");
+        for s in report.summary.iter().filter(|s| s.stage == "total") {
+            let f = |m: Option<f64>| m.map_or_else(|| "-".to_owned(), seconds);
+            println!("{:<40} {:>12} {:>12}", s.values.join(", "), f(s.cold_median_s), f(s.warm_median_s));
+        }
+        for w in &report.warnings {
+            eprintln!("warning: {w}");
+        }
+        for f in &report.files {
+            println!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}

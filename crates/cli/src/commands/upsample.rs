@@ -1,0 +1,88 @@
+//! `cubist upsample --history H --coarse-deformed C OUT`: carry a deformation of the coarse
+//! mesh back to every vertex of the full mesh by affine vertex splits.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use cubist_mesh::{History, TriMesh};
+
+use crate::progress::Context;
+
+/// Arguments of `cubist upsample`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The collapse history written by `cubist decimate --history`.
+    #[arg(long, value_name = "FILE")]
+    pub history: PathBuf,
+    /// The deformed (e.g. stylized) coarse mesh: the decimated mesh's faces and vertex order.
+    #[arg(long = "coarse-deformed", value_name = "FILE")]
+    pub coarse_deformed: PathBuf,
+    /// The full-resolution result to write.
+    pub output: PathBuf,
+    /// The undeformed coarse mesh, for a history that does not record the coarse rest
+    /// positions (those written by `cubist decimate` do).
+    #[arg(long = "coarse-rest", value_name = "FILE")]
+    pub coarse_rest: Option<PathBuf>,
+    /// Full-resolution stylization iterations after upsampling (0: none).
+    #[arg(long, default_value_t = 0)]
+    pub refine: usize,
+    /// Cubeness weight of the refinement iterations (the value the coarse mesh was stylized with).
+    #[arg(long, default_value_t = cubist_stylize::Params::default().lambda)]
+    pub lambda: f64,
+}
+
+/// Runs `cubist upsample`.
+pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
+    cubist_io::Format::from_path(&args.output)?;
+    let bytes =
+        std::fs::read(&args.history).with_context(|| format!("{}: cannot read", args.history.display()))?;
+    let history = History::from_bytes(&bytes).with_context(|| format!("{}", args.history.display()))?;
+    let deformed = cubist_io::read_mesh(&args.coarse_deformed)?;
+    let rest = match (&args.coarse_rest, history.coarse_positions()) {
+        (Some(p), _) => cubist_io::read_mesh(p)?,
+        (None, Some(positions)) => {
+            if positions.len() != deformed.n_vertices() {
+                anyhow::bail!(
+                    "{}: {} vertices, but the history's coarse mesh has {}",
+                    args.coarse_deformed.display(),
+                    deformed.n_vertices(),
+                    positions.len()
+                );
+            }
+            TriMesh::new(positions.to_vec(), deformed.faces().to_vec())
+                .with_context(|| format!("{}: coarse rest positions", args.history.display()))?
+        }
+        (None, None) => anyhow::bail!(
+            "{}: the history does not record the coarse rest positions; pass --coarse-rest",
+            args.history.display()
+        ),
+    };
+    let params = cubist_upsample::Params {
+        refine_iterations: args.refine,
+        refine_stylize: cubist_stylize::Params { lambda: args.lambda, ..cubist_stylize::Params::default() },
+        ..cubist_upsample::Params::default()
+    };
+    let bar = ctx.bar(history.len() as u64, "upsample");
+    let started = std::time::Instant::now();
+    let out =
+        cubist_upsample::upsample(&history, &rest, deformed.positions(), &params, &mut |done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        })
+        .with_context(|| {
+            format!("upsampling {} with {}", args.coarse_deformed.display(), args.history.display())
+        })?;
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    let n_splits = out.report.n_splits;
+    let mesh = out.into_mesh().context("the upsampled positions")?;
+    cubist_io::write_mesh(&args.output, &mesh, &cubist_io::WriteOptions::default())?;
+    if !ctx.quiet {
+        eprintln!(
+            "upsampled {} -> {} vertices ({n_splits} splits) in {seconds:.2} s",
+            deformed.n_vertices(),
+            mesh.n_vertices()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,125 @@
+//! The pipeline (decimate to N faces, stylize, upsample) against stylizing the full mesh
+//! directly: writes both meshes for `scripts/compare_upsampling.py` and prints correspondence
+//! metrics (the two share the full mesh's connectivity).
+//!
+//! ```text
+//! cargo run --release -p cubist-upsample --example compare -- MESH N OUT_DIR [kept|refit] [REFINE]
+//! ```
+//! The direct stylization is cached in `OUT_DIR/<mesh>-direct.ply`; the pipeline result goes
+//! to `OUT_DIR/<mesh>-<N>-<transform>-r<REFINE>.ply`. One JSON line of metrics is printed.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use cubist_mesh::math::{cross, dot, norm, sub};
+use cubist_mesh::{CleanParams, TriMesh, clean, geometry::Aabb};
+use cubist_upsample::{Params, TransformUpdate, upsample};
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() < 4 {
+        bail!("usage: compare MESH N OUT_DIR [kept|refit] [REFINE_ITERATIONS]");
+    }
+    let path = Path::new(&args[1]);
+    let n_faces: usize = args[2].parse().context("N")?;
+    let out_dir = PathBuf::from(&args[3]);
+    let transform = match args.get(4).map(String::as_str) {
+        None | Some("kept") => TransformUpdate::Kept,
+        Some("refit") => TransformUpdate::Refit,
+        Some(other) => bail!("unknown transform {other}"),
+    };
+    let refine: usize = args.get(5).map_or(Ok(0), |s| s.parse()).context("REFINE")?;
+    std::fs::create_dir_all(&out_dir)?;
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+
+    // Stylization rejects unreferenced vertices (the bunny has some): clean first.
+    let read = cubist_io::read_mesh(path).with_context(|| format!("reading {}", path.display()))?;
+    let full = clean(&read, &CleanParams::default()).mesh;
+    let stylize_params = cubist_stylize::Params::default();
+
+    let direct_path = out_dir.join(format!("{stem}-direct.ply"));
+    let direct = match cubist_io::read_mesh(&direct_path) {
+        Ok(m) if m.n_vertices() == full.n_vertices() && m.faces() == full.faces() => m,
+        _ => {
+            let t0 = Instant::now();
+            let s = cubist_stylize::stylize(&full, &stylize_params).context("direct stylization")?;
+            eprintln!(
+                "direct stylization: {} iterations, {:.1} s",
+                s.report.iterations,
+                t0.elapsed().as_secs_f64()
+            );
+            let m = full.with_positions(s.positions)?;
+            cubist_io::write_mesh(&direct_path, &m, &Default::default())?;
+            m
+        }
+    };
+
+    let t0 = Instant::now();
+    let dec = cubist_decimate::decimate(&full, &cubist_decimate::Params::to_faces(n_faces), &mut |_, _| {})?;
+    let t_dec = t0.elapsed().as_secs_f64();
+    let t0 = Instant::now();
+    let coarse = cubist_stylize::stylize(&dec.coarse, &stylize_params).context("coarse stylization")?;
+    let t_sty = t0.elapsed().as_secs_f64();
+    let params =
+        Params { transform, refine_iterations: refine, refine_stylize: stylize_params, ..Params::default() };
+    let t0 = Instant::now();
+    let up = upsample(&dec.history, &dec.coarse, &coarse.positions, &params, &mut |_, _| {})?;
+    let t_up = t0.elapsed().as_secs_f64();
+    assert_eq!(up.faces, full.faces());
+    let piped = TriMesh::new(up.positions, up.faces)?;
+    let name = format!("{stem}-{n_faces}-{transform:?}-r{refine}").to_lowercase();
+    cubist_io::write_mesh(&out_dir.join(format!("{name}.ply")), &piped, &Default::default())?;
+
+    let diag = Aabb::of(direct.positions()).map_or(1.0, |b| b.diagonal());
+    let d: Vec<f64> =
+        piped.positions().iter().zip(direct.positions()).map(|(a, b)| norm(sub(*a, *b)) / diag).collect();
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    let max = d.iter().copied().fold(0.0, f64::max);
+    let (na, nb) = (normals(&piped), normals(&direct));
+    let flipped = na
+        .iter()
+        .zip(&nb)
+        .filter(|(a, b)| match (a, b) {
+            (Some(a), Some(b)) => dot(*a, *b) < 30f64.to_radians().cos(),
+            _ => false,
+        })
+        .count() as f64
+        / na.len() as f64;
+    println!(
+        "{{\"mesh\":\"{stem}\",\"n\":{n_faces},\"transform\":\"{transform:?}\",\"refine\":{refine},\
+         \"corr_mean\":{mean:.6},\"corr_max\":{max:.6},\"normal_gt30\":{flipped:.6},\
+         \"cubeness_pipeline\":{:.4},\"cubeness_direct\":{:.4},\"t_decimate\":{t_dec:.3},\
+         \"t_stylize_coarse\":{t_sty:.3},\"t_upsample\":{t_up:.3},\"regularized\":{},\"fits\":{}}}",
+        cubeness(&piped),
+        cubeness(&direct),
+        up.report.n_regularized,
+        up.report.n_fits,
+    );
+    Ok(())
+}
+
+fn normals(mesh: &TriMesh) -> Vec<Option<[f64; 3]>> {
+    (0..mesh.n_faces())
+        .map(|fi| {
+            let [a, b, c] = mesh.face_positions(fi);
+            cubist_mesh::math::normalized(cross(sub(b, a), sub(c, a)))
+        })
+        .collect()
+}
+
+/// Area fraction of faces whose normal is within 5 degrees of a coordinate axis.
+fn cubeness(mesh: &TriMesh) -> f64 {
+    let cos5 = 5f64.to_radians().cos();
+    let (mut total, mut aligned) = (0.0, 0.0);
+    for fi in 0..mesh.n_faces() {
+        let [a, b, c] = mesh.face_positions(fi);
+        let n = cross(sub(b, a), sub(c, a));
+        let area = 0.5 * norm(n);
+        total += area;
+        if area > 0.0 && n.iter().any(|x| x.abs() / (2.0 * area) >= cos5) {
+            aligned += area;
+        }
+    }
+    if total > 0.0 { aligned / total } else { 0.0 }
+}

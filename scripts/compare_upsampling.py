@@ -1,0 +1,131 @@
+#!/usr/bin/env python3
+"""Quality of the pipeline (decimate to N faces, stylize, upsample) against stylizing the full
+mesh directly (issue 5).
+
+For each mesh and N, `cubist-upsample`'s `compare` example writes the direct result (cached)
+and the pipeline result, which share the full mesh's connectivity. This script then reports:
+- Hausdorff distance between the two surfaces, mean and max over both directions (pymeshlab,
+  vertex + face sampling), in percent of the direct result's bounding-box diagonal;
+- the fraction of faces whose normal differs by more than 30 degrees from its direct-run
+  counterpart ("flips");
+- cubeness of both: the area fraction of faces within 5 degrees of an axis-aligned normal.
+Targets at N = 20k: mean < 0.5 %, max < 3 %, flips < 0.1 %, cubeness within 5 % (relative).
+
+Set-up (from the repository root):
+    python3 -m venv .venv && .venv/bin/pip install -r scripts/requirements.txt
+    CARGO_TARGET_DIR=/work/target-upsample cargo build --release -p cubist-upsample --example compare
+    .venv/bin/python scripts/compare_upsampling.py --example /work/target-upsample/release/examples/compare
+"""
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pymeshlab
+
+ROOT = Path(__file__).resolve().parent.parent
+MESHES = ["bumpy.obj", "rocker-arm.obj", "stanford-bunny.obj"]
+SIZES = [2000, 5000, 20000]
+TARGETS = {"mean": 0.5, "max": 3.0, "flips": 0.1, "cubeness_rel": 5.0}
+
+
+def load(path):
+    ms = pymeshlab.MeshSet()
+    ms.load_new_mesh(str(path))
+    m = ms.current_mesh()
+    return m.vertex_matrix(), m.face_matrix()
+
+
+def face_normals(v, f):
+    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    area2 = np.linalg.norm(n, axis=1)
+    unit = n / np.where(area2 > 0, area2, 1.0)[:, None]
+    return unit, 0.5 * area2
+
+
+def cubeness(v, f):
+    unit, area = face_normals(v, f)
+    aligned = np.abs(unit).max(axis=1) >= np.cos(np.radians(5.0))
+    return float(area[aligned].sum() / area.sum())
+
+
+def flips(va, vb, f):
+    na, _ = face_normals(va, f)
+    nb, _ = face_normals(vb, f)
+    return float(np.mean((na * nb).sum(axis=1) < np.cos(np.radians(30.0))))
+
+
+def hausdorff(a_path, b_path, samples):
+    """Mean and max of both one-sided distances, in percent of b's bounding-box diagonal."""
+    ms = pymeshlab.MeshSet()
+    ms.load_new_mesh(str(a_path))
+    ms.load_new_mesh(str(b_path))
+    diag = ms.mesh(1).bounding_box().diagonal()
+    means, maxes = [], []
+    for sampled, target in ((0, 1), (1, 0)):
+        r = ms.get_hausdorff_distance(
+            sampledmesh=sampled,
+            targetmesh=target,
+            savesample=False,
+            samplevert=True,
+            sampleedge=False,
+            samplefauxedge=False,
+            sampleface=True,
+            samplenum=samples,
+        )
+        means.append(r["mean"])
+        maxes.append(r["max"])
+    return 100.0 * max(means) / diag, 100.0 * max(maxes) / diag
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--example", default=str(ROOT / "target/release/examples/compare"))
+    ap.add_argument("--meshes-dir", default=str(ROOT.parent / "shared/meshes"))
+    ap.add_argument("--out", default=str(ROOT / "target/compare_upsampling"))
+    ap.add_argument("--mesh", action="append", help="mesh file name (repeatable); default: the three")
+    ap.add_argument("--size", action="append", type=int, help="coarse face count (repeatable)")
+    ap.add_argument("--transform", default="kept", choices=["kept", "refit"])
+    ap.add_argument("--refine", type=int, default=0, help="refine_iterations")
+    args = ap.parse_args()
+    out = Path(args.out)
+    rows = []
+    for mesh in args.mesh or MESHES:
+        for n in args.size or SIZES:
+            cmd = [args.example, str(Path(args.meshes_dir) / mesh), str(n), str(out), args.transform, str(args.refine)]
+            res = subprocess.run(cmd, capture_output=True, text=True)
+            if res.returncode != 0:
+                print(f"{mesh} {n}: compare failed:\n{res.stderr}", file=sys.stderr)
+                continue
+            info = json.loads(res.stdout.strip().splitlines()[-1])
+            stem = Path(mesh).stem
+            piped = out / f"{stem}-{n}-{args.transform}-r{args.refine}.ply"
+            direct = out / f"{stem}-direct.ply"
+            vp, fp = load(piped)
+            vd, fd = load(direct)
+            assert np.array_equal(fp, fd), "the pipeline keeps the full mesh's faces"
+            h_mean, h_max = hausdorff(piped, direct, max(len(fd), 100_000))
+            cp, cd = cubeness(vp, fp), cubeness(vd, fd)
+            rows.append(dict(mesh=stem, n=n, h_mean=h_mean, h_max=h_max, flips=100 * flips(vp, vd, fp),
+                             cube_p=cp, cube_d=cd, cube_rel=100 * abs(cp - cd) / max(cd, 1e-12),
+                             t_up=info["t_upsample"]))
+    print(f"{'mesh':16} {'N':>6} {'H mean %':>9} {'H max %':>8} {'flips %':>8} {'cube pipe':>9} "
+          f"{'cube dir':>8} {'dcube %':>8} {'upsample s':>10}")
+    failed = False
+    for r in rows:
+        ok = ""
+        if r["n"] == 20000:
+            checks = [r["h_mean"] < TARGETS["mean"], r["h_max"] < TARGETS["max"],
+                      r["flips"] < TARGETS["flips"], r["cube_rel"] < TARGETS["cubeness_rel"]]
+            ok = "  ok" if all(checks) else "  MISSES TARGET"
+            failed |= not all(checks)
+        print(f"{r['mesh']:16} {r['n']:6} {r['h_mean']:9.3f} {r['h_max']:8.3f} {r['flips']:8.3f} "
+              f"{r['cube_p']:9.3f} {r['cube_d']:8.3f} {r['cube_rel']:8.1f} {r['t_up']:10.3f}{ok}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
