@@ -39,6 +39,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import pymeshlab  # noqa: E402
 import fast_simplification  # noqa: E402
+from meshmetrics import hausdorff_both_ways  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 MESHES = ROOT.parent / "shared" / "meshes"
@@ -82,25 +83,7 @@ def pymeshlab_decimate(ms, faces):
 
 def hausdorff(full_path, coarse_path, samples):
     """Mean and max distance both ways, in percent of the full mesh's bounding-box diagonal."""
-    ms = pymeshlab.MeshSet()
-    ms.load_new_mesh(str(full_path))
-    ms.load_new_mesh(str(coarse_path))
-    diag = ms.mesh(0).bounding_box().diagonal()
-    out = []
-    for sampled, target in ((0, 1), (1, 0)):
-        r = ms.get_hausdorff_distance(
-            sampledmesh=sampled,
-            targetmesh=target,
-            savesample=False,
-            samplevert=True,
-            sampleedge=False,
-            samplefauxedge=False,
-            sampleface=True,
-            samplenum=samples,
-            maxdist=pymeshlab.PercentageValue(100.0),
-        )
-        out.append((100.0 * r["mean"] / diag, 100.0 * r["max"] / diag))
-    return out
+    return hausdorff_both_ways(full_path, coarse_path, samples, diagonal_of=0)
 
 
 def quality(path):

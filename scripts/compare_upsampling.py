@@ -26,6 +26,8 @@ from pathlib import Path
 import numpy as np
 import pymeshlab
 
+from meshmetrics import hausdorff_both_ways
+
 ROOT = Path(__file__).resolve().parent.parent
 MESHES = ["bumpy.obj", "rocker-arm.obj", "stanford-bunny.obj"]
 SIZES = [2000, 5000, 20000]
@@ -60,25 +62,8 @@ def flips(va, vb, f):
 
 def hausdorff(a_path, b_path, samples):
     """Mean and max of both one-sided distances, in percent of b's bounding-box diagonal."""
-    ms = pymeshlab.MeshSet()
-    ms.load_new_mesh(str(a_path))
-    ms.load_new_mesh(str(b_path))
-    diag = ms.mesh(1).bounding_box().diagonal()
-    means, maxes = [], []
-    for sampled, target in ((0, 1), (1, 0)):
-        r = ms.get_hausdorff_distance(
-            sampledmesh=sampled,
-            targetmesh=target,
-            savesample=False,
-            samplevert=True,
-            sampleedge=False,
-            samplefauxedge=False,
-            sampleface=True,
-            samplenum=samples,
-        )
-        means.append(r["mean"])
-        maxes.append(r["max"])
-    return 100.0 * max(means) / diag, 100.0 * max(maxes) / diag
+    both = hausdorff_both_ways(a_path, b_path, samples, diagonal_of=1)
+    return max(m for m, _ in both), max(x for _, x in both)
 
 
 def main():

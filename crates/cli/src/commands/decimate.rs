@@ -4,7 +4,6 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use cubist_mesh::{CleanParams, clean};
 
 use crate::progress::Context;
 
@@ -46,19 +45,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     cubist_io::Format::from_path(&args.output)?;
     let mut mesh = cubist_io::read_mesh(&args.input)?;
     if !args.no_clean {
-        let cleaned = clean(&mesh, &CleanParams::default());
-        if !cleaned.report.is_noop() && !ctx.quiet {
-            let r = &cleaned.report;
-            eprintln!(
-                "cleaned {}: {} degenerate faces, {} duplicate faces, {} unreferenced vertices removed \
-                 (the full resolution is now the cleaned mesh)",
-                args.input.display(),
-                r.degenerate_faces,
-                r.duplicate_faces,
-                r.unreferenced_vertices
-            );
-        }
-        mesh = cleaned.mesh;
+        mesh = super::clean_for_stage(&mesh, &args.input, "the full resolution", ctx);
     }
     let params = cubist_decimate::Params {
         target_faces: args.faces,

@@ -9,3 +9,26 @@ pub mod run;
 pub mod study;
 pub mod stylize;
 pub mod upsample;
+
+/// Cleans `mesh` (read from `path`) before a stage that needs a clean mesh, saying on standard
+/// error what changed and that `what_follows` is numbered as the cleaned mesh.
+pub(crate) fn clean_for_stage(
+    mesh: &cubist_mesh::TriMesh,
+    path: &std::path::Path,
+    what_follows: &str,
+    ctx: &crate::progress::Context,
+) -> cubist_mesh::TriMesh {
+    let cleaned = cubist_mesh::clean(mesh, &cubist_mesh::CleanParams::default());
+    if !cleaned.report.is_noop() && !ctx.quiet {
+        let r = &cleaned.report;
+        eprintln!(
+            "cleaned {}: {} degenerate faces, {} duplicate faces, {} unreferenced vertices removed \
+             ({what_follows} is numbered as the cleaned mesh)",
+            path.display(),
+            r.degenerate_faces,
+            r.duplicate_faces,
+            r.unreferenced_vertices
+        );
+    }
+    cleaned.mesh
+}

@@ -5,7 +5,6 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
-use cubist_mesh::{CleanParams, clean};
 
 use crate::progress::Context;
 
@@ -78,19 +77,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         params.lambda = l;
     }
     let input = cubist_io::read_mesh(&args.input)?;
-    let cleaned = clean(&input, &CleanParams::default());
-    if !cleaned.report.is_noop() && !ctx.quiet {
-        let r = &cleaned.report;
-        eprintln!(
-            "cleaned {}: {} degenerate faces, {} duplicate faces, {} unreferenced vertices removed \
-             (the output is numbered as the cleaned mesh)",
-            args.input.display(),
-            r.degenerate_faces,
-            r.duplicate_faces,
-            r.unreferenced_vertices
-        );
-    }
-    let mesh = cleaned.mesh;
+    let mesh = super::clean_for_stage(&input, &args.input, "the output", ctx);
     if let Some(p) = &args.lambda_map {
         params.lambda_map = Some(read_lambda_map(p, mesh.n_vertices())?);
     }
