@@ -25,6 +25,10 @@ pub struct Args {
     /// A painted per-vertex lambda: a text file with one number per vertex, one per line.
     #[arg(long, value_name = "FILE")]
     pub lambda_map: Option<PathBuf>,
+    /// Count negative cotangent weights as zero: recommended on decimated meshes, whose
+    /// obtuse triangles otherwise make the ARAP energy unbounded below (spikes).
+    #[arg(long)]
+    pub nonnegative_weights: bool,
     /// Write the run's report (iterations, energies, timings) as JSON.
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
@@ -76,6 +80,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     if let Some(l) = args.lambda {
         params.lambda = l;
     }
+    params.nonnegative_weights |= args.nonnegative_weights;
     let input = cubist_io::read_mesh(&args.input)?;
     let mesh = super::clean_for_stage(&input, &args.input, "the output", ctx);
     if let Some(p) = &args.lambda_map {
