@@ -530,24 +530,9 @@ impl State {
 
     /// The surviving vertices and faces in increasing full index.
     fn coarse_mesh(&self) -> TriMesh {
-        let mut index = vec![u32::MAX; self.out.len()];
-        let mut positions = Vec::new();
-        for (v, &alive) in self.vertex_alive.iter().enumerate() {
-            if alive {
-                index[v] = positions.len() as u32;
-                positions.push(self.out[v]);
-            }
-        }
-        let faces = self
-            .faces
-            .iter()
-            .zip(&self.face_alive)
-            .filter(|(_, a)| **a)
-            .map(|(f, _)| f.map(|c| index[c as usize]))
-            .collect();
         // Surviving faces only name surviving vertices, and every position is finite (input
         // positions, midpoints of them, or checked minimisers mapped back).
-        TriMesh::new(positions, faces).unwrap_or_else(|e| unreachable!("coarse mesh is valid: {e}"))
+        cubist_mesh::history::compact_level(&self.out, &self.vertex_alive, &self.faces, &self.face_alive)
     }
 }
 

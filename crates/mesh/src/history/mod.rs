@@ -22,7 +22,7 @@ mod format;
 mod replay;
 
 pub use format::{HISTORY_MAGIC, HISTORY_VERSION};
-pub use replay::Level;
+pub use replay::{Level, compact_level};
 
 use crate::TriMesh;
 

@@ -139,26 +139,40 @@ impl<'h> Level<'h> {
 
     /// The level as a compact mesh: alive vertices and faces in increasing full index.
     pub fn to_mesh(&self) -> TriMesh {
-        let mut index = vec![u32::MAX; self.positions.len()];
-        let mut positions = Vec::new();
-        for (v, alive) in self.vertex_alive.iter().enumerate() {
-            if *alive {
-                index[v] = positions.len() as u32;
-                positions.push(self.positions[v]);
-            }
-        }
-        let faces: Vec<[u32; 3]> = self
-            .faces
-            .iter()
-            .zip(&self.face_alive)
-            .filter(|(_, a)| **a)
-            .map(|(f, _)| f.map(|c| index[c as usize]))
-            .collect();
-        // A validated history only names alive vertices in alive faces; should a corrupted one
-        // slip through, an index of u32::MAX is rejected here rather than used.
-        TriMesh::new(positions, faces)
-            .unwrap_or_else(|e| unreachable!("validated history replays to a valid mesh: {e}"))
+        compact_level(&self.positions, &self.vertex_alive, &self.faces, &self.face_alive)
     }
+}
+
+/// A level of detail held in full numbering (full-size buffers with alive flags) as a compact
+/// mesh: alive vertices and faces in increasing full index, which is the numbering
+/// [`History::coarse_vertices`] and [`History::coarse_faces`] define. The decimator builds its
+/// coarse mesh with this too, so both ends of the contract number it the same way.
+///
+/// Alive faces must name only alive vertices, which a validated history and the decimator
+/// guarantee.
+pub fn compact_level(
+    positions: &[[f64; 3]],
+    vertex_alive: &[bool],
+    faces: &[[u32; 3]],
+    face_alive: &[bool],
+) -> TriMesh {
+    let mut index = vec![u32::MAX; positions.len()];
+    let mut kept = Vec::new();
+    for (v, alive) in vertex_alive.iter().enumerate() {
+        if *alive {
+            index[v] = kept.len() as u32;
+            kept.push(positions[v]);
+        }
+    }
+    let faces: Vec<[u32; 3]> = faces
+        .iter()
+        .zip(face_alive)
+        .filter(|(_, a)| **a)
+        .map(|(f, _)| f.map(|c| index[c as usize]))
+        .collect();
+    // Should a dead vertex slip through, its index u32::MAX is rejected here rather than used.
+    TriMesh::new(kept, faces)
+        .unwrap_or_else(|e| unreachable!("a consistent level compacts to a valid mesh: {e}"))
 }
 
 fn check(expected: usize, got: usize, what: &'static str) -> Result<(), HistoryError> {
