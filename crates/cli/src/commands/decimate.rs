@@ -74,9 +74,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     if let Some(r) = &args.report {
         let mut doc = serde_json::to_value(&out.report).context("serialising the report")?;
         doc["seconds"] = serde_json::json!(seconds);
-        let text = serde_json::to_string_pretty(&doc).context("serialising the report")?;
-        cubist_io::write_atomically(r, |w| w.write_all(text.as_bytes()))
-            .with_context(|| format!("writing the report {}", r.display()))?;
+        super::write_report(r, &doc)?;
     }
     if !ctx.quiet {
         let r = &out.report;

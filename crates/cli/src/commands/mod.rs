@@ -32,3 +32,11 @@ pub(crate) fn clean_for_stage(
     }
     cleaned.mesh
 }
+
+/// Writes a JSON report atomically (the `--report FILE` of every subcommand).
+pub(crate) fn write_report<T: serde::Serialize>(path: &std::path::Path, report: &T) -> anyhow::Result<()> {
+    use anyhow::Context as _;
+    let text = serde_json::to_vec_pretty(report)?;
+    cubist_io::write_atomically(path, |w| std::io::Write::write_all(w, &text))
+        .with_context(|| format!("writing the report {}", path.display()))
+}

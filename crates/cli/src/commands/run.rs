@@ -4,7 +4,6 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context as _;
 use cubist_pipeline::{Config, Observer, RunOptions, RunReport, Stage, StageReport};
 use indicatif::ProgressBar;
 
@@ -147,13 +146,6 @@ pub fn table(r: &RunReport, verbose: u8) -> String {
     out
 }
 
-/// Writes a JSON report atomically.
-pub fn write_report<T: serde::Serialize>(path: &std::path::Path, report: &T) -> anyhow::Result<()> {
-    let text = serde_json::to_vec_pretty(report)?;
-    cubist_io::write_atomically(path, |w| std::io::Write::write_all(w, &text))
-        .with_context(|| format!("writing the report {}", path.display()))
-}
-
 /// Runs `cubist run`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let config = Config::load(&args.config, &args.set)?;
@@ -162,7 +154,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let report =
         cubist_pipeline::with_threads(args.threads, || cubist_pipeline::run(&config, &options, &mut bars))??;
     if let Some(path) = args.report.or_else(|| config.report_path()) {
-        write_report(&path, &report)?;
+        super::write_report(&path, &report)?;
     }
     if !ctx.quiet {
         print!("{}", table(&report, args.verbose));

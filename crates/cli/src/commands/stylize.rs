@@ -100,9 +100,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let result = mesh.with_positions(out.positions).context("the stylized positions")?;
     cubist_io::write_mesh(&args.output, &result, &cubist_io::WriteOptions::default())?;
     if let Some(r) = &args.report {
-        let text = serde_json::to_string_pretty(&out.report).context("serialising the report")?;
-        cubist_io::write_atomically(r, |w| w.write_all(text.as_bytes()))
-            .with_context(|| format!("writing the report {}", r.display()))?;
+        super::write_report(r, &out.report)?;
     }
     if !ctx.quiet {
         let r = &out.report;
