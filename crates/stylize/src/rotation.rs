@@ -17,8 +17,7 @@
 //!
 //! Shapes: `Mat3` is row-major `[[f64; 3]; 3]`, `m[r][c]`.
 
-/// A row-major 3x3 matrix.
-pub type Mat3 = [[f64; 3]; 3];
+pub use cubist_mesh::math::{Mat3, det, mul, mul_transpose_vec, mul_vec, trace_product, transpose};
 
 /// The identity.
 pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
@@ -216,49 +215,6 @@ fn adjugate4(m: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
             m[2][0] * s[3] - m[2][1] * s[1] + m[2][2] * s[0],
         ],
     ]
-}
-
-/// `tr(R S)`.
-#[inline]
-pub fn trace_product(r: &Mat3, s: &Mat3) -> f64 {
-    let mut t = 0.0;
-    for i in 0..3 {
-        for k in 0..3 {
-            t += r[i][k] * s[k][i];
-        }
-    }
-    t
-}
-
-/// `R v`.
-#[inline]
-pub fn mul_vec(r: &Mat3, v: [f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
-}
-
-/// `R^T v`.
-#[inline]
-pub fn mul_transpose_vec(r: &Mat3, v: [f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| r[0][i] * v[0] + r[1][i] * v[1] + r[2][i] * v[2])
-}
-
-/// `A B`.
-#[inline]
-pub fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]))
-}
-
-/// `A^T`.
-#[inline]
-pub fn transpose(a: &Mat3) -> Mat3 {
-    [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[j][i]))
-}
-
-/// Determinant.
-#[inline]
-pub fn det(a: &Mat3) -> f64 {
-    a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
-        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
 }
 
 #[cfg(test)]

@@ -34,10 +34,8 @@
 //! implies `sigma_min >= tau sigma_max`) is solved by the adjugate, the rest by a cyclic
 //! Jacobi eigensolver (about four sweeps to machine precision). No allocation.
 
-use cubist_mesh::math::{Vec3, add, cross, sub};
-
-/// A 3x3 matrix, row-major: `m[row][col]`.
-pub(crate) type Mat3 = [[f64; 3]; 3];
+pub(crate) use cubist_mesh::math::{Mat3, mul_vec};
+use cubist_mesh::math::{Vec3, add, cross, det, sub};
 
 /// The identity map.
 pub(crate) const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
@@ -313,21 +311,6 @@ pub(crate) fn symmetric_eigen(mut a: Mat3) -> ([f64; 3], Mat3) {
         }
     }
     ([a[0][0], a[1][1], a[2][2]], v)
-}
-
-/// `m x`.
-#[inline]
-pub(crate) fn mul_vec(m: &Mat3, x: Vec3) -> Vec3 {
-    [
-        m[0][0] * x[0] + m[0][1] * x[1] + m[0][2] * x[2],
-        m[1][0] * x[0] + m[1][1] * x[1] + m[1][2] * x[2],
-        m[2][0] * x[0] + m[2][1] * x[1] + m[2][2] * x[2],
-    ]
-}
-
-fn det(c: &Mat3) -> f64 {
-    c[0][0] * (c[1][1] * c[2][2] - c[1][2] * c[2][1]) - c[0][1] * (c[1][0] * c[2][2] - c[1][2] * c[2][0])
-        + c[0][2] * (c[1][0] * c[2][1] - c[1][1] * c[2][0])
 }
 
 fn adjugate(c: &Mat3) -> Mat3 {
