@@ -9,6 +9,11 @@
 //!         while the last pass made progress
 //! ```
 //!
+//! The set-up (vertex records with their quadrics, the fan analysis, the first candidates) runs
+//! on rayon's pool, per vertex or per block of vertices, and is joined in vertex order, so it
+//! gives the same bits at any thread count; it was a sixth of the run on the million-face mesh.
+//! The loop itself is sequential: every collapse changes what the next one sees.
+//!
 //! Everything runs in a normalised frame: positions translated to the bounding box's centre,
 //! divided by its diagonal and rounded to a grid of `2^-40` diagonals. The rounding makes the
 //! frame exactly the same for a scaled copy of the mesh (scaling perturbs the last bits of the
@@ -19,6 +24,8 @@
 use cubist_mesh::geometry::Aabb;
 use cubist_mesh::math::{Vec3, add, cross, dot, normalized, scale, sub};
 use cubist_mesh::{Collapse, History, RemovedFace, TriMesh};
+
+use rayon::prelude::*;
 
 use crate::adjacency::Adjacency;
 use crate::guards::{self, FaceCheck, Guard, Marks};
@@ -197,13 +204,8 @@ impl State {
             Some(b) if b.diagonal() > 0.0 => (b.center(), b.diagonal()),
             _ => ([0.0; 3], 1.0),
         };
-        // The working records are filled in place: separate position, quadric and normal
-        // arrays copied in at the end cost 90 MB of page faults on the million-face mesh.
-        let mut verts: Vec<Vertex> = mesh
-            .positions()
-            .iter()
-            .map(|&p| Vertex { pos: scale(sub(p, center), 1.0 / diag).map(to_grid), ..Vertex::default() })
-            .collect();
+        let pos: Vec<Vec3> =
+            mesh.positions().par_iter().map(|&p| scale(sub(p, center), 1.0 / diag).map(to_grid)).collect();
 
         // Faces with a repeated corner have no edges to collapse; they are kept as they are and
         // their corners locked.
@@ -218,66 +220,47 @@ impl State {
         }
         let adj = Adjacency::new(n, &faces, |fi| repeated(&faces[fi]));
 
-        // Face quadrics: each face's plane weighted by its area [GH97, section 5 / 6.2].
-        for f in &faces {
-            if repeated(f) {
-                continue;
-            }
-            let [p0, p1, p2] = f.map(|v| verts[v as usize].pos);
-            let twice = cross(sub(p1, p0), sub(p2, p0));
-            let Some(nrm) = normalized(twice) else { continue };
-            let q = Quadric::plane(nrm, -dot(nrm, p0), 0.5 * dot(twice, twice).sqrt());
-            for &v in f {
-                verts[v as usize].q.add(&q);
-            }
-        }
+        // Each vertex record on its own, in parallel: the face quadrics gathered over the fan
+        // (each face's plane weighted by its area [GH97, section 5 / 6.2]), and the fan's
+        // analysis. A fan lists its faces in increasing order, so every quadric is summed in
+        // the order of a sequential scatter over the faces: the same bits at any thread count.
+        let mut verts: Vec<Vertex> = (0..n)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map_init(Fan::default, |fan, v| {
+                let mut q = Quadric::default();
+                for &fi in adj.faces_of(v) {
+                    if let Some(fq) = face_quadric(faces[fi as usize].map(|c| pos[c as usize])) {
+                        q.add(&fq);
+                    }
+                }
+                let (manifold, boundary) = fan.analyse(v, adj.faces_of(v), &faces);
+                Vertex {
+                    q,
+                    pos: pos[v],
+                    locked: locked[v] || !manifold,
+                    boundary,
+                    pinned: params.lock_boundary && boundary,
+                    ..Vertex::default()
+                }
+            })
+            .collect();
+        drop(pos);
 
-        // Per-vertex fan analysis: edge face counts (boundary, non-manifold) and whether the
-        // faces form one edge-connected fan. Boundary penalty quadrics go on each boundary edge
-        // once (from its smaller endpoint).
-        let mut boundary = vec![false; n];
-        let mut nbr: Vec<(u32, u32, u32)> = Vec::new(); // (neighbour, faces on the edge, first face)
-        let mut uf: Vec<u32> = Vec::new();
+        // Boundary penalty quadrics [GH97, section 6.2], on each boundary edge once (from its
+        // smaller endpoint), sequentially: an edge's quadric goes to both endpoints.
+        let mut fan = Fan::default();
         for v in 0..n {
-            let fan = adj.faces_of(v);
-            if fan.is_empty() {
+            if !verts[v].boundary {
                 continue;
             }
-            nbr.clear();
-            uf.clear();
-            uf.extend(0..fan.len() as u32);
-            let mut unions = 0;
-            for (li, &fi) in fan.iter().enumerate() {
-                let f = faces[fi as usize];
-                for &u in &f {
-                    if u as usize == v {
-                        continue;
-                    }
-                    match nbr.iter_mut().find(|e| e.0 == u) {
-                        Some(e) => {
-                            e.1 += 1;
-                            if e.1 == 2 && union(&mut uf, e.2, li as u32) {
-                                unions += 1;
-                            }
-                        }
-                        None => nbr.push((u, 1, li as u32)),
-                    }
-                }
-            }
-            let non_manifold_edge = nbr.iter().any(|e| e.1 > 2);
-            let fans = fan.len() - unions;
-            if non_manifold_edge || fans != 1 {
-                locked[v] = true;
-            }
-            for &(u, count, li) in &nbr {
-                if count != 1 {
+            fan.analyse(v, adj.faces_of(v), &faces);
+            for &(u, count, li) in &fan.edges {
+                if count != 1 || (u as usize) < v {
                     continue;
                 }
-                boundary[v] = true;
-                if (u as usize) < v {
-                    continue;
-                }
-                let [p0, p1, p2] = faces[fan[li as usize] as usize].map(|c| verts[c as usize].pos);
+                let [p0, p1, p2] =
+                    faces[adj.faces_of(v)[li as usize] as usize].map(|c| verts[c as usize].pos);
                 let (pv, pu) = (verts[v].pos, verts[u as usize].pos);
                 let e = sub(pu, pv);
                 if let Some(m) = normalized(cross(sub(p1, p0), sub(p2, p0)))
@@ -288,11 +271,6 @@ impl State {
                     verts[u as usize].q.add(&q);
                 }
             }
-        }
-        for (v, w) in verts.iter_mut().enumerate() {
-            w.locked = locked[v];
-            w.boundary = boundary[v];
-            w.pinned = params.lock_boundary && boundary[v];
         }
         let turn = params.max_normal_turn_deg.to_radians().cos();
         Self {
@@ -316,38 +294,29 @@ impl State {
         }
     }
 
-    /// One candidate per collapsible edge of the current mesh, from its smaller endpoint.
-    fn initial_queue(&mut self) -> Queue {
-        // A closed mesh has 3/2 edges per face.
-        let mut buffer = Vec::with_capacity(self.faces.len() / 2 * 3);
-        for v in 0..self.verts.len() as u32 {
-            if self.verts[v as usize].locked || !self.vertex_alive[v as usize] {
-                continue;
-            }
-            self.collect_neighbours(v);
-            for i in 0..self.neighbours.len() {
-                let u = self.neighbours[i];
-                if u > v
-                    && let Some(c) = self.candidate(v, u)
-                {
-                    buffer.push(c);
+    /// One candidate per collapsible edge of the current mesh, from its smaller endpoint, in
+    /// vertex order. Blocks of vertices are planned in parallel and joined in order, so the
+    /// queue is the same at any thread count.
+    fn initial_queue(&self) -> Queue {
+        const BLOCK: usize = 4096;
+        let n = self.verts.len();
+        let blocks: Vec<Vec<Candidate>> = (0..n.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| {
+                // A closed mesh has three edges per vertex.
+                let mut out = Vec::with_capacity(3 * BLOCK);
+                let mut neighbours = Vec::new();
+                for v in (b * BLOCK) as u32..n.min((b + 1) * BLOCK) as u32 {
+                    if self.verts[v as usize].locked || !self.vertex_alive[v as usize] {
+                        continue;
+                    }
+                    neighbours_of(&self.adj, &self.faces, v, &mut neighbours);
+                    out.extend(neighbours.iter().filter(|&&u| u > v).filter_map(|&u| self.candidate(v, u)));
                 }
-            }
-        }
-        Queue::from_vec(buffer)
-    }
-
-    /// The distinct neighbours of `v`, into `self.neighbours`, in fan order.
-    fn collect_neighbours(&mut self, v: u32) {
-        self.neighbours.clear();
-        self.marks.clear(&mut self.verts);
-        for &fi in self.adj.faces_of(v as usize) {
-            for &u in &self.faces[fi as usize] {
-                if u != v && self.marks.insert(&mut self.verts, u) {
-                    self.neighbours.push(u);
-                }
-            }
-        }
+                out
+            })
+            .collect();
+        Queue::from_vec(blocks.concat())
     }
 
     /// The queue entry for edge `(v, u)`, or `None` when it may never collapse.
@@ -540,7 +509,7 @@ impl State {
 
     /// Queues the edges around `v` afresh (their costs changed with `v`'s quadric and position).
     fn requeue_around(&mut self, v: u32, queue: &mut Queue) {
-        self.collect_neighbours(v);
+        neighbours_of(&self.adj, &self.faces, v, &mut self.neighbours);
         for i in 0..self.neighbours.len() {
             if let Some(c) = self.candidate(v, self.neighbours[i]) {
                 queue.push(c);
@@ -553,6 +522,68 @@ impl State {
         // Surviving faces only name surviving vertices, and every position is finite (input
         // positions, midpoints of them, or checked minimisers mapped back).
         cubist_mesh::history::compact_level(&self.out, &self.vertex_alive, &self.faces, &self.face_alive)
+    }
+}
+
+/// The distinct neighbours of `v`, into `out`, in fan order.
+#[inline]
+fn neighbours_of(adj: &Adjacency, faces: &[[u32; 3]], v: u32, out: &mut Vec<u32>) {
+    out.clear();
+    for &fi in adj.faces_of(v as usize) {
+        for &u in &faces[fi as usize] {
+            // A fan has a handful of neighbours: a linear search beats marking them.
+            if u != v && !out.contains(&u) {
+                out.push(u);
+            }
+        }
+    }
+}
+
+/// The area-weighted plane quadric of a face [GH97, section 6.2]; `None` for a degenerate face.
+#[inline]
+fn face_quadric([p0, p1, p2]: [Vec3; 3]) -> Option<Quadric> {
+    let twice = cross(sub(p1, p0), sub(p2, p0));
+    let nrm = normalized(twice)?;
+    Some(Quadric::plane(nrm, -dot(nrm, p0), 0.5 * dot(twice, twice).sqrt()))
+}
+
+/// Scratch for the analysis of one vertex's fan.
+#[derive(Debug, Default)]
+struct Fan {
+    /// `(neighbour, faces on the edge, first face's position in the fan)`.
+    edges: Vec<(u32, u32, u32)>,
+    /// Union-find over the fan's faces, joined across shared edges.
+    uf: Vec<u32>,
+}
+
+impl Fan {
+    /// Counts the faces on each edge of `v` (`fan` = its faces) and whether they form one
+    /// edge-connected fan; returns (manifold: no edge with more than two faces and one fan,
+    /// boundary: an edge with one face).
+    fn analyse(&mut self, v: usize, fan: &[u32], faces: &[[u32; 3]]) -> (bool, bool) {
+        self.edges.clear();
+        self.uf.clear();
+        self.uf.extend(0..fan.len() as u32);
+        let mut unions = 0;
+        for (li, &fi) in fan.iter().enumerate() {
+            for &u in &faces[fi as usize] {
+                if u as usize == v {
+                    continue;
+                }
+                match self.edges.iter_mut().find(|e| e.0 == u) {
+                    Some(e) => {
+                        e.1 += 1;
+                        if e.1 == 2 && union(&mut self.uf, e.2, li as u32) {
+                            unions += 1;
+                        }
+                    }
+                    None => self.edges.push((u, 1, li as u32)),
+                }
+            }
+        }
+        let non_manifold_edge = self.edges.iter().any(|e| e.1 > 2);
+        let boundary = self.edges.iter().any(|e| e.1 == 1);
+        (fan.is_empty() || (!non_manifold_edge && fan.len() - unions == 1), boundary)
     }
 }
 

@@ -143,7 +143,7 @@ fn every_fixture_decimates_manifold_and_replays_exactly() {
 }
 
 #[test]
-fn scale_does_not_change_the_result_and_runs_repeat_exactly() {
+fn scale_and_thread_count_do_not_change_the_result_and_runs_repeat_exactly() {
     for path in fixtures() {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let mesh = load_clean(&path);
@@ -152,7 +152,13 @@ fn scale_does_not_change_the_result_and_runs_repeat_exactly() {
         }
         let params = Params { target_ratio: Some(0.05), ..Params::default() };
         let base = run(&mesh, &params);
-        let again = run(&mesh, &params);
+        // The set-up runs on the thread pool: one thread and three must agree with the default.
+        let on_threads = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| run(&mesh, &params))
+        };
+        let again = on_threads(1);
+        assert_eq!(on_threads(3).history, base.history, "{name}: three threads' history differs");
         assert_eq!(again.coarse, base.coarse, "{name}: second run differs");
         assert_eq!(again.history, base.history, "{name}: second run's history differs");
         let (mut b1, mut b2) = (Vec::new(), Vec::new());
