@@ -9,7 +9,8 @@
 //!
 //! The ARAP part is evaluated in closed form from quantities the iteration already has (see
 //! [`crate::stencil`]): `E_arap = 3/2 (A + U^T L U) - 3 U . b(R)`, an O(nnz) pass instead of
-//! re-forming every vertex's spokes and rims. [`arap_energy_direct`] is the literal sum, kept
+//! re-forming every vertex's spokes and rims; right after a global step
+//! [`arap_energy_solved`] uses `L' U = b` to make it O(n). [`arap_energy_direct`] is the literal sum, kept
 //! as the test oracle.
 
 use cubist_mesh::{TriMesh, cotan_laplacian};
@@ -33,6 +34,33 @@ pub fn arap_energy(stencil: &Stencil, u: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
         }
         ulu += ui[0] * lu[0] + ui[1] * lu[1] + ui[2] * lu[2];
         ub += ui[0] * bi[0] + ui[1] * bi[1] + ui[2] * bi[2];
+    }
+    1.5 * (stencil.rest_quadratic + ulu) - 3.0 * ub
+}
+
+/// [`arap_energy`] for positions `u` that solve the global step for `b`, i.e. `(L' U)_i = b_i`
+/// on every free row: then `U^T L' U = sum_i U_i . b_i` over the free rows plus
+/// `U_p . (L' U)_p` over the `pinned` ones, so the energy costs one pass over `n` vertices and
+/// the pinned rows' one-rings instead of a product with `L'` (6% of an iteration on
+/// bumpy.obj). A backward-stable solve leaves a residual at round-off, and so does this.
+pub fn arap_energy_solved(
+    stencil: &Stencil,
+    u: &[[f64; 3]],
+    b: &[[f64; 3]],
+    pinned: impl Iterator<Item = usize>,
+) -> f64 {
+    let dot = |x: &[f64; 3], y: &[f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let ub: f64 = u.iter().zip(b).map(|(ui, bi)| dot(ui, bi)).sum();
+    let mut ulu = ub;
+    for p in pinned {
+        let mut lu = [0.0; 3];
+        for e in stencil.row(p) {
+            let (l, um) = (stencil.lap[e], u[stencil.cols[e] as usize]);
+            lu[0] += l * um[0];
+            lu[1] += l * um[1];
+            lu[2] += l * um[2];
+        }
+        ulu += dot(&u[p], &lu) - dot(&u[p], &b[p]);
     }
     1.5 * (stencil.rest_quadratic + ulu) - 3.0 * ub
 }
@@ -63,7 +91,7 @@ pub fn arap_energy_direct(rest: &TriMesh, u: &[[f64; 3]], r: &[Mat3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::global_step::rhs;
+    use crate::global_step::{GlobalSolver, rhs};
     use crate::local_step::VertexState;
 
     #[test]
@@ -118,6 +146,39 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn solved_form_equals_the_closed_form_after_a_global_step() {
+        for (mesh, pinned) in [
+            (cubist_mesh::shapes::icosphere(3), vec![0u32]),
+            (cubist_mesh::shapes::grid(9, 7, 0.2), vec![0, 5, 40]),
+        ] {
+            let n = mesh.n_vertices();
+            let stencil = Stencil::new(&mesh, false);
+            let solver = GlobalSolver::new(&stencil, mesh.positions(), &pinned).unwrap();
+            // Rotations about a varying axis, so that b is far from the rest's.
+            let r: Vec<Mat3> = (0..n)
+                .map(|i| {
+                    let t = 0.3 + i as f64 * 0.05;
+                    let (c, s) = (t.cos(), t.sin());
+                    [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+                })
+                .collect();
+            let mut b = vec![[0.0; 3]; n];
+            rhs(&stencil, &r, &mut b);
+            let mut u = vec![[0.0; 3]; n];
+            solver.solve(&b, &mut solver.scratch(), &mut u);
+            let full = arap_energy(&stencil, &u, &b);
+            let solved = arap_energy_solved(&stencil, &u, &b, pinned.iter().map(|&p| p as usize));
+            assert!(full > 1e-3, "{full}: the test needs a deformation");
+            assert!((full - solved).abs() <= 1e-12 * full.max(stencil.rest_quadratic), "{full} vs {solved}");
+            // Away from a solution the identity does not hold: the pinned rows alone are not
+            // enough, so the two differ.
+            let moved: Vec<[f64; 3]> = u.iter().map(|p| [p[0] * 1.1, p[1], p[2]]).collect();
+            let far = arap_energy_solved(&stencil, &moved, &b, pinned.iter().map(|&p| p as usize));
+            assert!((arap_energy(&stencil, &moved, &b) - far).abs() > 1e-6);
         }
     }
 }

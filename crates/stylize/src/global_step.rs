@@ -235,6 +235,11 @@ impl GlobalSolver {
         }
     }
 
+    /// The pinned vertices (held at rest by [`GlobalSolver::solve`]).
+    pub fn pinned_rows(&self) -> impl Iterator<Item = usize> + '_ {
+        self.pinned.iter().map(|&(p, _)| p as usize)
+    }
+
     /// Number of nonzeros of the Cholesky factor.
     pub fn factor_len(&self) -> usize {
         self.values.len() + self.inv_diag.len()

@@ -293,7 +293,7 @@ impl Stylizer {
             }
             std::mem::swap(&mut u, &mut u_prev);
             self.global.solve(&b, &mut scratch, &mut u);
-            let energy_arap = energy::arap_energy(&self.stencil, &u, &b);
+            let energy_arap = energy::arap_energy_solved(&self.stencil, &u, &b, self.global.pinned_rows());
             let energy_cubeness: f64 = states.iter().map(|s| s.cubeness).sum();
             timings.global += t.elapsed().as_secs_f64();
 
