@@ -88,22 +88,49 @@ pub struct LocalProblem<'a, T> {
     pub admm: Admm,
 }
 
-/// One local step: updates every vertex's state for the deformed positions `u` and copies
-/// the new rotations into `rotations` (the global step's compact input).
+/// The totals of one local step over all vertices.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LocalSums {
+    /// The cubeness energy `sum_i kappa_i penalty(split(R_i n_i))`.
+    pub cubeness: f64,
+    /// ADMM iterations.
+    pub admm_iterations: u64,
+}
+
+/// One local step: updates every vertex's state for the deformed positions `u`, copies the
+/// new rotations into `rotations` (the global step's compact input) and returns the totals.
+///
+/// The totals are summed per chunk of a fixed size while the chunk's states are still in
+/// cache (a separate pass reads the 144-byte states back from memory), then over the chunks
+/// in order, so they are the same at any thread count.
 pub fn local_step<T: Target>(
     problem: &LocalProblem<'_, T>,
     u: &[[f64; 3]],
     states: &mut [VertexState<T::Split>],
     rotations: &mut [Mat3],
-) {
+) -> LocalSums {
     // Chunks of a few hundred vertices amortise rayon's task overhead (a vertex costs about
     // 0.2 us) while leaving enough chunks to balance two or more cores.
-    states.par_iter_mut().zip(rotations.par_iter_mut()).enumerate().with_min_len(256).for_each(
-        |(vi, (st, r))| {
-            fit_vertex(problem, vi, u, st);
-            *r = st.r;
-        },
-    );
+    const CHUNK: usize = 256;
+    let partial: Vec<LocalSums> = states
+        .par_chunks_mut(CHUNK)
+        .zip(rotations.par_chunks_mut(CHUNK))
+        .enumerate()
+        .map(|(c, (chunk, rs))| {
+            let mut sums = LocalSums::default();
+            for (k, (st, r)) in chunk.iter_mut().zip(rs).enumerate() {
+                fit_vertex(problem, c * CHUNK + k, u, st);
+                *r = st.r;
+                sums.cubeness += st.cubeness;
+                sums.admm_iterations += u64::from(st.admm_iterations);
+            }
+            sums
+        })
+        .collect();
+    partial.iter().fold(LocalSums::default(), |a, p| LocalSums {
+        cubeness: a.cubeness + p.cubeness,
+        admm_iterations: a.admm_iterations + p.admm_iterations,
+    })
 }
 
 /// The ADMM loop of algorithms.md for one vertex.

@@ -265,7 +265,7 @@ impl Stylizer {
             if anderson.is_some() {
                 backup.copy_from_slice(&states);
             }
-            local_step(&problem, &u, &mut states, &mut rotations);
+            let mut sums = local_step(&problem, &u, &mut states, &mut rotations);
             timings.local += t.elapsed().as_secs_f64();
 
             // Global step.
@@ -274,8 +274,7 @@ impl Stylizer {
             if accelerated {
                 // Safeguard: keep the extrapolated iterate only if its energy (with the
                 // rotations just fitted to it) is not above the last plain energy.
-                let trial = energy::arap_energy(&self.stencil, &u, &b)
-                    + states.iter().map(|s| s.cubeness).sum::<f64>();
+                let trial = energy::arap_energy(&self.stencil, &u, &b) + sums.cubeness;
                 if trial <= last_energy {
                     report.accelerated_steps += 1;
                 } else {
@@ -286,7 +285,7 @@ impl Stylizer {
                     }
                     timings.global += t.elapsed().as_secs_f64();
                     let t = Instant::now();
-                    local_step(&problem, &u, &mut states, &mut rotations);
+                    sums = local_step(&problem, &u, &mut states, &mut rotations);
                     timings.local += t.elapsed().as_secs_f64();
                     global_step::rhs(&self.stencil, &rotations, &mut b);
                 }
@@ -294,10 +293,10 @@ impl Stylizer {
             std::mem::swap(&mut u, &mut u_prev);
             self.global.solve(&b, &mut scratch, &mut u);
             let energy_arap = energy::arap_energy_solved(&self.stencil, &u, &b, self.global.pinned_rows());
-            let energy_cubeness: f64 = states.iter().map(|s| s.cubeness).sum();
+            let energy_cubeness = sums.cubeness;
             timings.global += t.elapsed().as_secs_f64();
 
-            let iters: u64 = states.iter().map(|s| s.admm_iterations as u64).sum();
+            let iters = sums.admm_iterations;
             admm_total += iters;
             let (reldv, max_change) = relative_change(&u, &u_prev, rest).map_err(|e| match e {
                 Error::NonFinite { stage, vertex } => {

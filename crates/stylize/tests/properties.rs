@@ -39,6 +39,20 @@ fn energy_never_rises() {
 }
 
 #[test]
+fn the_result_does_not_depend_on_the_thread_count() {
+    // Large enough for the local step's chunks and the solve's two halves to run in parallel.
+    let mesh = scaled(&shapes::torus(96, 48, 1.0, 0.4), [1.0, 0.7, 0.9]);
+    let on = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| stylize(&mesh, &Params::default()).unwrap())
+    };
+    let (one, three) = (on(1), on(3));
+    assert!(one.positions == three.positions, "positions differ");
+    assert_eq!(one.report.iterations, three.report.iterations);
+    assert_eq!(one.report.energy.to_bits(), three.report.energy.to_bits());
+}
+
+#[test]
 fn zero_lambda_leaves_the_mesh_in_place() {
     let mesh = scaled(&shapes::torus(20, 10, 2.0, 0.5), [3.0, 3.0, 3.0]);
     let out = stylize(&mesh, &Params { lambda: 0.0, ..Params::default() }).unwrap();
