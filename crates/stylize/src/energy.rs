@@ -91,7 +91,7 @@ pub fn arap_energy_direct(rest: &TriMesh, u: &[[f64; 3]], r: &[Mat3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::global_step::{GlobalSolver, rhs};
+    use crate::global_step::{rhs, test_systems};
     use crate::local_step::VertexState;
 
     #[test]
@@ -151,13 +151,8 @@ mod tests {
 
     #[test]
     fn solved_form_equals_the_closed_form_after_a_global_step() {
-        for (mesh, pinned) in [
-            (cubist_mesh::shapes::icosphere(3), vec![0u32]),
-            (cubist_mesh::shapes::grid(9, 7, 0.2), vec![0, 5, 40]),
-        ] {
+        for (mesh, pinned, stencil, solver) in test_systems() {
             let n = mesh.n_vertices();
-            let stencil = Stencil::new(&mesh, false);
-            let solver = GlobalSolver::new(&stencil, mesh.positions(), &pinned).unwrap();
             // Rotations about a varying axis, so that b is far from the rest's.
             let r: Vec<Mat3> = (0..n)
                 .map(|i| {

@@ -379,6 +379,20 @@ pub fn rhs(stencil: &Stencil, rotations: &[Mat3], b: &mut [[f64; 3]]) {
     });
 }
 
+/// Test systems: a closed mesh with one pinned vertex and one with a boundary and three,
+/// each with its stencil and factored solver.
+#[cfg(test)]
+pub(crate) fn test_systems() -> Vec<(cubist_mesh::TriMesh, Vec<u32>, Stencil, GlobalSolver)> {
+    [(cubist_mesh::shapes::icosphere(3), vec![0u32]), (cubist_mesh::shapes::grid(9, 7, 0.2), vec![0, 5, 40])]
+        .into_iter()
+        .map(|(mesh, pinned)| {
+            let stencil = Stencil::new(&mesh, false);
+            let solver = GlobalSolver::new(&stencil, mesh.positions(), &pinned).unwrap();
+            (mesh, pinned, stencil, solver)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -387,13 +401,8 @@ mod tests {
     /// rest), to round-off relative to `b`, on a closed mesh and on one with a boundary.
     #[test]
     fn solve_satisfies_the_system_on_free_rows() {
-        for (mesh, pinned) in [
-            (cubist_mesh::shapes::icosphere(3), vec![0u32]),
-            (cubist_mesh::shapes::grid(9, 7, 0.2), vec![0, 5, 40]),
-        ] {
+        for (mesh, pinned, stencil, solver) in test_systems() {
             let n = mesh.n_vertices();
-            let stencil = Stencil::new(&mesh, false);
-            let solver = GlobalSolver::new(&stencil, mesh.positions(), &pinned).unwrap();
             assert_eq!(solver.order.len(), n - pinned.len());
             let b: Vec<[f64; 3]> =
                 (0..n).map(|i| [0, 1, 2].map(|k| ((i * 7 + k * 13) % 11) as f64 / 11.0 - 0.5)).collect();
