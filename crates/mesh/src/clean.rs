@@ -7,6 +7,10 @@
 
 use std::collections::HashMap;
 
+/// A fast hasher with a fixed seed: the maps are only looked up, never iterated, so the seed
+/// cannot leak into the output, but a fixed one keeps even the timing reproducible.
+type Hasher = foldhash::fast::FixedState;
+
 use crate::TriMesh;
 use crate::geometry::{self, Aabb};
 use crate::topology::UnionFind;
@@ -82,21 +86,20 @@ pub fn clean(mesh: &TriMesh, params: &CleanParams) -> Cleaned {
     // Same positions, so this only re-validates what is already valid.
     let welded_mesh = TriMesh::new(mesh.positions().to_vec(), welded).unwrap_or_else(|_| mesh.clone());
 
-    // 2. Degenerate faces and 3. duplicates (the same vertex set, whatever the order).
-    let mut seen = std::collections::HashSet::with_capacity(welded_mesh.n_faces());
+    // 2. Degenerate faces and 3. duplicates (the same vertex set, whatever the order, as an
+    // earlier face that is not degenerate).
+    let degenerate: Vec<bool> =
+        (0..welded_mesh.n_faces()).map(|fi| geometry::is_degenerate(&welded_mesh, fi)).collect();
+    let repeated = crate::topology::repeated_faces(welded_mesh.faces(), n, |fi| !degenerate[fi]);
     let mut faces = Vec::with_capacity(welded_mesh.n_faces());
     for (fi, f) in welded_mesh.faces().iter().enumerate() {
-        if geometry::is_degenerate(&welded_mesh, fi) {
+        if degenerate[fi] {
             report.degenerate_faces += 1;
-            continue;
-        }
-        let mut key = *f;
-        key.sort_unstable();
-        if !seen.insert(key) {
+        } else if repeated[fi] {
             report.duplicate_faces += 1;
-            continue;
+        } else {
+            faces.push(*f);
         }
-        faces.push(*f);
     }
 
     // 4. Unreferenced vertices, compacting the rest in input order.
@@ -132,7 +135,8 @@ pub fn clean(mesh: &TriMesh, params: &CleanParams) -> Cleaned {
 fn weld_exact(positions: &[[f64; 3]]) -> Vec<u32> {
     // Canonical bits: -0.0 and 0.0 are the same point.
     let key = |p: &[f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
-    let mut first: HashMap<[u64; 3], u32> = HashMap::with_capacity(positions.len());
+    let mut first: HashMap<[u64; 3], u32, Hasher> =
+        HashMap::with_capacity_and_hasher(positions.len(), Hasher::default());
     positions.iter().enumerate().map(|(vi, p)| *first.entry(key(p)).or_insert(vi as u32)).collect()
 }
 
@@ -143,7 +147,7 @@ fn weld_within(positions: &[[f64; 3]], tol: f64) -> Vec<u32> {
     // Uniform grid with cells of side `tol`: points closer than `tol` are in the same or
     // adjacent cells. The map is only looked up, never iterated, so its order cannot leak.
     let cell = |p: &[f64; 3]| p.map(|c| (c / tol).floor() as i64);
-    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    let mut grid: HashMap<[i64; 3], Vec<u32>, Hasher> = HashMap::default();
     for (vi, p) in positions.iter().enumerate() {
         grid.entry(cell(p)).or_default().push(vi as u32);
     }

@@ -4,7 +4,7 @@
 //! seen from the side it points to); areas are unsigned.
 
 use crate::TriMesh;
-use crate::math::{cross, norm, normalized, scale, sub};
+use crate::math::{cross, dot, norm, normalized, scale, sub};
 
 /// Relative threshold under which a face counts as having zero area: `|e1 x e2|` below
 /// `DEGENERATE_REL * (longest edge)^2`. `1e-12` is a few thousand ulps of the squared edge length,
@@ -27,9 +27,11 @@ pub fn is_degenerate(mesh: &TriMesh, fi: usize) -> bool {
         return true;
     }
     let [p0, p1, p2] = mesh.face_positions(fi);
-    let longest2 =
-        [sub(p1, p0), sub(p2, p1), sub(p0, p2)].iter().map(|e| crate::math::dot(*e, *e)).fold(0.0, f64::max);
-    norm(face_area_vector(mesh, fi)) <= DEGENERATE_REL * longest2
+    let (e0, e1, e2) = (sub(p1, p0), sub(p2, p1), sub(p0, p2));
+    // Written out: the clean stage runs this on every face of a scan, and an iterator over
+    // the three edges stayed an out-of-line closure call per edge.
+    let longest2 = dot(e0, e0).max(dot(e1, e1)).max(dot(e2, e2));
+    norm(cross(e0, sub(p2, p0))) <= DEGENERATE_REL * longest2
 }
 
 /// Face areas.

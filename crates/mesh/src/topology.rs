@@ -191,32 +191,60 @@ fn oriented_consistently(mesh: &TriMesh, edges: &Edges, comps: &Components) -> V
     ok
 }
 
-/// Faces whose vertex set repeats an earlier face's, found per smallest vertex: two faces
-/// with the same set share their smallest vertex, so only the faces around each vertex need
-/// comparing (O(F) with small sorts rather than one sort of every face).
-fn count_duplicate_faces(mesh: &TriMesh, vf: &VertexFaces) -> usize {
-    let mut keys: Vec<[u32; 3]> = Vec::new();
-    let mut duplicates = 0;
-    for vi in 0..mesh.n_vertices() {
-        keys.clear();
-        let mut last_face = u32::MAX;
-        for &fi in vf.faces_of(vi) {
-            // A face that repeats `vi` is listed once per corner, adjacently: take it once.
-            if fi == last_face {
-                continue;
-            }
-            last_face = fi;
-            let mut key = mesh.faces()[fi as usize];
-            key.sort_unstable();
-            // Each face is compared at its smallest vertex only.
-            if key[0] as usize == vi {
-                keys.push(key);
+/// For each face, whether its vertex set repeats an earlier face's, among the faces `consider`
+/// accepts (the others are never marked and never matched). Two faces with the same set share
+/// their smallest vertex, so the faces are bucketed by it (a counting sort, in face order) and
+/// only each bucket is sorted and compared: O(F) with small sorts, where a hash set of every
+/// face was half of the clean stage on the million-face scan (a cache miss per face).
+pub(crate) fn repeated_faces(
+    faces: &[[u32; 3]],
+    n_vertices: usize,
+    consider: impl Fn(usize) -> bool,
+) -> Vec<bool> {
+    let key = |f: &[u32; 3]| {
+        let mut k = *f;
+        k.sort_unstable();
+        k
+    };
+    let mut start = vec![0u32; n_vertices + 1];
+    for (fi, f) in faces.iter().enumerate() {
+        if consider(fi) {
+            start[key(f)[0] as usize + 1] += 1;
+        }
+    }
+    for v in 0..n_vertices {
+        start[v + 1] += start[v];
+    }
+    let mut fill = start.clone();
+    let mut bucket = vec![0u32; start[n_vertices] as usize];
+    for (fi, f) in faces.iter().enumerate() {
+        if consider(fi) {
+            let slot = &mut fill[key(f)[0] as usize];
+            bucket[*slot as usize] = fi as u32;
+            *slot += 1;
+        }
+    }
+    let mut repeated = vec![false; faces.len()];
+    let mut entries: Vec<([u32; 2], u32)> = Vec::new();
+    for v in 0..n_vertices {
+        let b = &bucket[start[v] as usize..start[v + 1] as usize];
+        if b.len() < 2 {
+            continue;
+        }
+        entries.clear();
+        entries.extend(b.iter().map(|&fi| {
+            let k = key(&faces[fi as usize]);
+            ([k[1], k[2]], fi)
+        }));
+        // By set, then face index: the first of each run is the earliest face, kept.
+        entries.sort_unstable();
+        for w in entries.windows(2) {
+            if w[0].0 == w[1].0 {
+                repeated[w[1].1 as usize] = true;
             }
         }
-        keys.sort_unstable();
-        duplicates += keys.windows(2).filter(|w| w[0] == w[1]).count();
     }
-    duplicates
+    repeated
 }
 
 /// Topology of one connected component.
@@ -331,7 +359,8 @@ impl Topology {
         let unreferenced_vertices = (0..mesh.n_vertices()).filter(|&v| vf.degree(v) == 0).count();
         let degenerate_faces =
             (0..mesh.n_faces()).filter(|&fi| crate::geometry::is_degenerate(mesh, fi)).count();
-        let duplicate_faces = count_duplicate_faces(mesh, &vf);
+        let duplicate_faces =
+            repeated_faces(mesh.faces(), mesh.n_vertices(), |_| true).iter().filter(|&&r| r).count();
 
         Self {
             vertices: mesh.n_vertices(),
