@@ -34,7 +34,8 @@ pub struct VertexState<Z> {
     pub u: Z,
     /// ADMM penalty `rho`.
     pub rho: f64,
-    /// `kappa_i penalty(split(R_i n_i))` for the current `r`.
+    /// `kappa_i penalty(split(R_i n_i))` for the current `r` (the monotone test's previous
+    /// objective reads it instead of re-evaluating it).
     pub cubeness: f64,
     /// ADMM iterations of the last local step.
     pub admm_iterations: u32,
@@ -55,6 +56,18 @@ impl<Z: SplitVec> VertexState<Z> {
             converged: false,
         }
     }
+}
+
+/// The state of every vertex at the start of a run (see [`VertexState::initial`]), with the
+/// identity rotation's cubeness.
+pub fn initial_states<T: Target>(problem: &LocalProblem<'_, T>, rho0: f64) -> Vec<VertexState<T::Split>> {
+    (0..problem.normals.len())
+        .map(|vi| VertexState {
+            cubeness: problem.kappa[vi]
+                * problem.target.penalty(vi, problem.target.split(vi, problem.normals[vi])),
+            ..VertexState::initial(rho0)
+        })
+        .collect()
 }
 
 /// The ADMM constants (see [`crate::Params`]).
@@ -191,7 +204,7 @@ fn fit_vertex<T: Target>(
     }
     let mut cubeness = kappa * target.penalty(vi, y);
     if admm.monotone && r != st.r {
-        let old_cubeness = kappa * target.penalty(vi, target.split(vi, rotation::mul_vec(&st.r, n)));
+        let old_cubeness = st.cubeness;
         let f_old = old_cubeness - rotation::trace_product(&st.r, &s0);
         let f_new = cubeness - rotation::trace_product(&r, &s0);
         if f_new > f_old {

@@ -9,7 +9,7 @@ use cubist_mesh::{Components, Normalization, TriMesh, geometry};
 use crate::anderson::Anderson;
 use crate::energy;
 use crate::global_step::{self, GlobalSolver};
-use crate::local_step::{Admm, LocalProblem, VertexState, local_step};
+use crate::local_step::{Admm, LocalProblem, initial_states, local_step};
 use crate::params::{Acceleration, Handle, Params};
 use crate::regions;
 use crate::report::{IterationInfo, Report, Timings};
@@ -224,7 +224,7 @@ impl Stylizer {
             target,
             admm: self.admm,
         };
-        let mut states = vec![VertexState::initial(self.rho0); n];
+        let mut states = initial_states(&problem, self.rho0);
         let mut rotations = vec![crate::rotation::IDENTITY; n];
         let mut b = vec![[0.0; 3]; n];
         let mut u_prev = u.clone();
