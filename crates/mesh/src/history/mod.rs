@@ -238,22 +238,24 @@ impl History {
         self.n_full_vertices as usize - self.len()
     }
 
-    /// The full index of each coarse vertex, in increasing order.
+    /// The full index of each coarse vertex, in increasing order. Never panics: on a history
+    /// that does not [validate](History::validate), removed vertices out of range are ignored.
     pub fn coarse_vertices(&self) -> Vec<u32> {
-        let mut removed = vec![false; self.n_full_vertices as usize];
+        let mut removed = Bits::new(self.n_full_vertices as usize);
         for c in &self.collapses {
-            removed[c.removed as usize] = true;
+            removed.insert(c.removed as usize);
         }
-        (0..self.n_full_vertices).filter(|&v| !removed[v as usize]).collect()
+        removed.complement()
     }
 
-    /// The full index of each coarse face, in increasing order.
+    /// The full index of each coarse face, in increasing order. Never panics: on a history
+    /// that does not [validate](History::validate), removed faces out of range are ignored.
     pub fn coarse_faces(&self) -> Vec<u32> {
-        let mut removed = vec![false; self.n_full_faces as usize];
+        let mut removed = Bits::new(self.n_full_faces as usize);
         for r in &self.removed_faces {
-            removed[r.face as usize] = true;
+            removed.insert(r.face as usize);
         }
-        (0..self.n_full_faces).filter(|&f| !removed[f as usize]).collect()
+        removed.complement()
     }
 
     /// The largest collapse error.
@@ -296,26 +298,31 @@ impl History {
         if n > nv {
             return Err(HistoryError::Format(format!("{n} collapses for {nv} vertices")));
         }
-        let mut vertex_gone = vec![false; nv];
-        let mut face_gone = vec![false; nf];
+        // Bit sets (200 kB for a million-face mesh) stay in cache while the records stream
+        // past; arrays of bools, eight times larger, are pushed out by the stream.
+        let mut vertex_gone = Bits::new(nv);
+        let mut face_gone = Bits::new(nf);
         for (i, c) in self.collapses.iter().enumerate() {
             for (what, v) in [("vertex", c.kept), ("vertex", c.removed)] {
                 if v as usize >= nv {
                     return Err(HistoryError::OutOfRange { collapse: i, what, index: v as u64, limit: nv });
                 }
-                if vertex_gone[v as usize] {
+                if vertex_gone.get(v as usize) {
                     return Err(HistoryError::AlreadyRemoved { collapse: i, what, index: v });
                 }
             }
             if c.kept == c.removed {
                 return Err(HistoryError::Invalid { collapse: i, what: "collapses a vertex onto itself" });
             }
-            let finite =
-                [c.kept_before, c.removed_position, c.kept_after].iter().flatten().all(|x| x.is_finite());
+            // Every coordinate tested, without an early exit: a branch-free pass over nine numbers.
+            let finite = [c.kept_before, c.removed_position, c.kept_after]
+                .as_flattened()
+                .iter()
+                .fold(true, |all, x| all & x.is_finite());
             if !finite || c.error.is_nan() {
                 return Err(HistoryError::Invalid { collapse: i, what: "non-finite position or error" });
             }
-            vertex_gone[c.removed as usize] = true;
+            vertex_gone.set(c.removed as usize);
             for r in self.removed_faces(i) {
                 if r.face as usize >= nf {
                     return Err(HistoryError::OutOfRange {
@@ -325,10 +332,10 @@ impl History {
                         limit: nf,
                     });
                 }
-                if face_gone[r.face as usize] {
+                if face_gone.get(r.face as usize) {
                     return Err(HistoryError::AlreadyRemoved { collapse: i, what: "face", index: r.face });
                 }
-                face_gone[r.face as usize] = true;
+                face_gone.set(r.face as usize);
                 if let Some(&v) = r.corners.iter().find(|&&v| v as usize >= nv) {
                     return Err(HistoryError::OutOfRange {
                         collapse: i,
@@ -347,7 +354,7 @@ impl History {
                         limit: nf * 3,
                     });
                 }
-                if face_gone[c3 as usize / 3] {
+                if face_gone.get(c3 as usize / 3) {
                     return Err(HistoryError::AlreadyRemoved { collapse: i, what: "face", index: c3 / 3 });
                 }
             }
@@ -386,6 +393,59 @@ impl History {
         let mut level = Level::full(self, full)?;
         level.collapse_to(steps);
         Ok(level.to_mesh())
+    }
+}
+
+/// A set of indices below a bound, one bit each.
+#[derive(Debug, Clone)]
+struct Bits {
+    words: Vec<u64>,
+    /// The bound: every index in the set is below it.
+    len: usize,
+}
+
+impl Bits {
+    /// The empty set of indices below `len`.
+    fn new(len: usize) -> Self {
+        Self { words: vec![0; len.div_ceil(64)], len }
+    }
+
+    /// Whether `i` (below the bound) is in the set.
+    #[inline]
+    fn get(&self, i: usize) -> bool {
+        self.words[i / 64] >> (i % 64) & 1 != 0
+    }
+
+    /// Adds `i` (below the bound) to the set.
+    #[inline]
+    fn set(&mut self, i: usize) {
+        self.words[i / 64] |= 1 << (i % 64);
+    }
+
+    /// Adds `i` to the set if it is below the bound.
+    #[inline]
+    fn insert(&mut self, i: usize) {
+        if i < self.len {
+            self.set(i);
+        }
+    }
+
+    /// The indices below the bound that are not in the set, in increasing order (the bounds
+    /// used here are `u32` counts, so the indices fit).
+    fn complement(&self) -> Vec<u32> {
+        let set: usize = self.words.iter().map(|w| w.count_ones() as usize).sum();
+        let mut out = Vec::with_capacity(self.len - set);
+        for (wi, &w) in self.words.iter().enumerate() {
+            let mut free = !w;
+            if wi + 1 == self.words.len() && !self.len.is_multiple_of(64) {
+                free &= (1 << (self.len % 64)) - 1;
+            }
+            while free != 0 {
+                out.push((wi * 64) as u32 + free.trailing_zeros());
+                free &= free - 1;
+            }
+        }
+        out
     }
 }
 
@@ -488,6 +548,21 @@ mod tests {
         let mut huge = bytes.clone();
         huge[20..28].copy_from_slice(&u64::MAX.to_le_bytes());
         assert!(History::from_bytes(&huge).unwrap_err().to_string().contains("does not match"));
+    }
+
+    #[test]
+    fn bit_set_complements_cover_partial_last_words() {
+        for len in [0, 1, 63, 64, 65, 130] {
+            let mut bits = Bits::new(len);
+            let set: Vec<usize> = (0..len).filter(|i| i % 3 == 0).collect();
+            for &i in &set {
+                bits.insert(i);
+            }
+            bits.insert(len + 5);
+            assert!(set.iter().all(|&i| bits.get(i)));
+            let expected: Vec<u32> = (0..len as u32).filter(|i| i % 3 != 0).collect();
+            assert_eq!(bits.complement(), expected, "{len}");
+        }
     }
 
     #[test]
