@@ -17,25 +17,25 @@
 /// the vertices ever do).
 const INLINE: usize = 14;
 
-/// One vertex's list: `[len, capacity, slots...]`, or `[len, capacity, pool start, ..]` when
-/// the capacity exceeds [`INLINE`]. Aligned so that a block is exactly one cache line.
-#[derive(Debug, Clone, Copy)]
-#[repr(align(64))]
-struct Block([u32; 16]);
-
-impl Block {
-    /// An empty list with its inline room.
-    const EMPTY: Self = {
-        let mut b = [0u32; 16];
-        b[1] = INLINE as u32;
-        Self(b)
-    };
-}
+/// Words in a vertex's block, `[len, pool capacity, slots...]` or `[len, pool capacity, pool
+/// start, ..]` when the pool capacity is not 0 (0: the list is inline, with room for
+/// [`INLINE`]). Blocks start on a cache line, so that a block is exactly one.
+const BLOCK: usize = 16;
 
 /// Per-vertex incident faces.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct FaceLists {
-    blocks: Vec<Block>,
+    /// The blocks, from `words[first..]`, where the buffer's first cache line starts.
+    ///
+    /// An empty list is all zeros, so the buffer (34 MB for igea-loop-1m's half a million
+    /// vertices) comes zeroed from the allocator and the kernel provides each page when the
+    /// replay first touches it, instead of the serial set-up writing every block (with a
+    /// non-zero capacity, as before) ahead of the replay. (A `Vec` of an aligned block type
+    /// would not come zeroed: the allocator's zeroing applies to arrays of integers, not to
+    /// structs.)
+    words: Vec<u32>,
+    /// Where the first block starts in `words`, in words.
+    first: usize,
     /// Slots of the vertices whose lists outgrew [`INLINE`] (regions they left are not reused).
     pool: Vec<u32>,
 }
@@ -43,23 +43,39 @@ pub(crate) struct FaceLists {
 impl FaceLists {
     /// Empty lists for `n_vertices` vertices.
     pub(crate) fn new(n_vertices: usize) -> Self {
-        Self { blocks: vec![Block::EMPTY; n_vertices], pool: Vec::new() }
+        // One block more than needed, so that the blocks fit after aligning their start.
+        let words = vec![0u32; (n_vertices + 1) * BLOCK];
+        let first = words.as_ptr().align_offset(64).min(BLOCK);
+        Self { words, first, pool: Vec::new() }
+    }
+
+    /// `v`'s block.
+    #[inline]
+    fn block(&self, v: usize) -> &[u32; BLOCK] {
+        &self.words[self.first..].as_chunks::<BLOCK>().0[v]
+    }
+
+    /// `v`'s block, mutably.
+    #[inline]
+    fn block_mut(&mut self, v: usize) -> &mut [u32; BLOCK] {
+        &mut self.words[self.first..].as_chunks_mut::<BLOCK>().0[v]
     }
 
     /// The faces of `v` at the current level.
     #[inline]
     pub(crate) fn faces_of(&self, v: usize) -> &[u32] {
-        let b = &self.blocks[v].0;
+        let b = self.block(v);
         let len = b[0] as usize;
-        if b[1] as usize <= INLINE { &b[2..2 + len] } else { &self.pool[b[2] as usize..b[2] as usize + len] }
+        if b[1] == 0 { &b[2..2 + len] } else { &self.pool[b[2] as usize..b[2] as usize + len] }
     }
 
     /// `v`'s slots in use, mutably.
     #[inline]
     fn slots_mut(&mut self, v: usize) -> &mut [u32] {
-        let b = &mut self.blocks[v].0;
+        // Not `block_mut`: the pool is borrowed beside the block.
+        let b = &mut self.words[self.first..].as_chunks_mut::<BLOCK>().0[v];
         let len = b[0] as usize;
-        if b[1] as usize <= INLINE {
+        if b[1] == 0 {
             &mut b[2..2 + len]
         } else {
             let start = b[2] as usize;
@@ -70,16 +86,17 @@ impl FaceLists {
     /// Adds face `f` to `v`; `false` only if the pool would outgrow `u32` indices.
     #[inline]
     pub(crate) fn push(&mut self, v: usize, f: u32) -> bool {
-        let [len, cap] = [self.blocks[v].0[0], self.blocks[v].0[1]];
-        if len == cap && !self.grow(v) {
+        let b = self.block(v);
+        let (len, pool_cap) = (b[0] as usize, b[1] as usize);
+        if len == if pool_cap == 0 { INLINE } else { pool_cap } && !self.grow(v) {
             return false;
         }
-        let b = &mut self.blocks[v].0;
+        let b = self.block_mut(v);
         b[0] += 1;
-        if b[1] as usize <= INLINE {
-            b[2 + len as usize] = f;
+        if b[1] == 0 {
+            b[2 + len] = f;
         } else {
-            let at = b[2] as usize + len as usize;
+            let at = b[2] as usize + len;
             self.pool[at] = f;
         }
         true
@@ -88,21 +105,21 @@ impl FaceLists {
     /// Moves `v`'s full list to a new pool region of twice its capacity.
     #[cold]
     fn grow(&mut self, v: usize) -> bool {
-        let b = self.blocks[v].0;
-        let (len, cap) = (b[0] as usize, b[1] as usize);
+        let b = *self.block(v);
+        let (len, pool_cap) = (b[0] as usize, b[1] as usize);
         let start = self.pool.len();
-        let new_cap = 2 * cap;
+        let new_cap = 2 * if pool_cap == 0 { INLINE } else { pool_cap };
         if start + new_cap > u32::MAX as usize {
             return false;
         }
-        if cap <= INLINE {
+        if pool_cap == 0 {
             self.pool.extend_from_slice(&b[2..2 + len]);
         } else {
             let old = b[2] as usize;
             self.pool.extend_from_within(old..old + len);
         }
         self.pool.resize(start + new_cap, 0);
-        let b = &mut self.blocks[v].0;
+        let b = self.block_mut(v);
         b[1] = new_cap as u32;
         b[2] = start as u32;
         true
@@ -116,7 +133,7 @@ impl FaceLists {
             Some(k) => {
                 let last = list.len() - 1;
                 list[k] = list[last];
-                self.blocks[v].0[0] -= 1;
+                self.block_mut(v)[0] -= 1;
                 true
             }
             None => false,
@@ -127,12 +144,12 @@ impl FaceLists {
     /// means nothing).
     #[inline]
     pub(crate) fn touch(&self, v: usize) -> u32 {
-        self.blocks[v].0[0]
+        self.block(v)[0]
     }
 
     /// Bytes held.
     pub(crate) fn heap_bytes(&self) -> usize {
-        self.blocks.len() * std::mem::size_of::<Block>() + self.pool.len() * 4
+        (self.words.len() + self.pool.len()) * 4
     }
 }
 

@@ -40,15 +40,15 @@ use cubist_mesh::math::{Vec3, add, cross, det, sub};
 /// The identity map.
 pub(crate) const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
-/// A vertex's rest and deformed positions side by side: a fit reads both, so one cache line
-/// serves a stencil vertex.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Point {
-    /// Rest position `p` at the current level.
-    pub rest: Vec3,
-    /// Deformed position `q` at the current level.
-    pub deformed: Vec3,
-}
+/// A vertex's rest and deformed positions side by side, `[p, q]` at the current level: a fit
+/// reads both, so one cache line (or two) serves a stencil vertex.
+///
+/// A plain array rather than a struct with named fields so that a buffer of them comes zeroed
+/// from the allocator (`vec![[[0.0; 3]; 2]; n]`, which Rust allocates zeroed for arrays of
+/// floats but not for structs): the kernel then provides each page when the replay first
+/// writes it, instead of the serial set-up writing 26 MB (on igea-loop-1m) of placeholders
+/// that no fit ever reads.
+pub(crate) type Point = [Vec3; 2];
 
 /// How far a fit relied on its prior.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -99,9 +99,9 @@ pub(crate) fn fit_affine(points: &[Point], stencil: &[u32], prior: &Mat3, cond: 
     let inv_n = 1.0 / stencil.len() as f64;
     let (mut pc, mut qc) = ([0.0; 3], [0.0; 3]);
     for &v in stencil {
-        let pt = &points[v as usize];
-        pc = add(pc, pt.rest);
-        qc = add(qc, pt.deformed);
+        let [p, q] = points[v as usize];
+        pc = add(pc, p);
+        qc = add(qc, q);
     }
     pc = pc.map(|x| x * inv_n);
     qc = qc.map(|x| x * inv_n);
@@ -110,9 +110,9 @@ pub(crate) fn fit_affine(points: &[Point], stencil: &[u32], prior: &Mat3, cond: 
     let mut c = [[0.0; 3]; 3];
     let mut m = [[0.0; 3]; 3];
     for &v in stencil {
-        let pt = &points[v as usize];
-        let x = sub(pt.rest, pc);
-        let y = sub(pt.deformed, qc);
+        let [p, q] = points[v as usize];
+        let x = sub(p, pc);
+        let y = sub(q, qc);
         for r in 0..3 {
             for k in r..3 {
                 c[r][k] += x[r] * x[k];
@@ -382,7 +382,7 @@ mod tests {
         let flat: Vec<Vec3> = vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
         let probe = [0.3, -0.4, 0.8];
         for (pts, prior) in [(&full, wrong), (&flat, a_true)] {
-            let pts: Vec<Point> = pts.iter().map(|&p| Point { rest: p, deformed: affine(p) }).collect();
+            let pts: Vec<Point> = pts.iter().map(|&p| [p, affine(p)]).collect();
             let st: Vec<u32> = (0..pts.len() as u32).collect();
             let fit = fit_affine(&pts, &st, &prior, &COND);
             assert!(close(fit.apply(probe), affine(probe), 1e-12), "{:?}", fit.kind);
@@ -431,8 +431,7 @@ mod tests {
             vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]],
         ];
         for pts in cases {
-            let pts: Vec<Point> =
-                pts.iter().map(|&p| Point { rest: p, deformed: [p[0] * 2.0, p[1] + 5.0, p[2]] }).collect();
+            let pts: Vec<Point> = pts.iter().map(|&p| [p, [p[0] * 2.0, p[1] + 5.0, p[2]]]).collect();
             let st: Vec<u32> = (0..pts.len() as u32).collect();
             let fit = fit_affine(&pts, &st, &prior, &COND);
             assert!(fit.linear.iter().flatten().all(|x| x.is_finite()));

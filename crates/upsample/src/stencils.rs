@@ -135,21 +135,31 @@ impl<'h> Connectivity<'h> {
         self.faces
     }
 
-    /// Appends `v` and its one-ring at the current level to `out`, `v` first. Duplicates are
+    /// Appends `v` and its one-ring at the current level to `out`, `v` first, in the order the
+    /// corners of `v`'s faces first name them.
+    ///
+    /// Every face listed for `v` holds `v`, so each face adds its two other corners, picked by
+    /// selects rather than tested one by one against the centre. Duplicates among those are
     /// found by a scan of the stencil itself: a one-ring holds a handful of vertices, and the
-    /// scan saves a random access to a full-size visit array per corner. (A plain early-exit
-    /// scan, not `slice::contains`, whose vectorised search costs more than it saves on a
-    /// handful of entries: 5 % of the replay's connectivity half on igea-loop-1m.)
+    /// scan saves a random access to a full-size visit array per corner. The scan runs to the
+    /// end and the new id is written, then dropped when it was seen, so that neither the scan's
+    /// length nor the write depends on where (or whether) the id was found: an early-exit scan
+    /// mispredicts a branch on most corners, and this is the connectivity half's inner loop.
     #[inline]
-    #[allow(clippy::manual_contains)] // measured: see above
     pub(crate) fn stencil_into(&self, v: usize, out: &mut Vec<u32>) {
         let start = out.len();
         out.push(v as u32);
+        let centre = v as u32;
         for &f in self.lists.faces_of(v) {
-            for c in self.faces[f as usize] {
-                if !out[start..].iter().any(|&u| u == c) {
-                    out.push(c);
-                }
+            let [a, b, c] = self.faces[f as usize];
+            // The corners other than the centre, in corner order (with the centre at 0, 1 or 2:
+            // (b, c), (a, c) or (a, b)).
+            let first = if a == centre { b } else { a };
+            let second = if c == centre { b } else { c };
+            for id in [first, second] {
+                let seen = out[start..].iter().fold(false, |seen, &u| seen | (u == id));
+                out.push(id);
+                out.truncate(out.len() - usize::from(seen));
             }
         }
     }

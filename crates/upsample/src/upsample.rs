@@ -92,16 +92,22 @@ pub fn upsample(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Upsampled, Error> {
     params.validate()?;
-    history.validate()?;
-    let (mut placement, mut connectivity) = coarsest(history, coarse_rest, coarse_deformed, params)?;
-    placement.fit_coarse_maps(&mut connectivity);
+    let (mut placement, mut connectivity) = prepare(history, coarse_rest, coarse_deformed, params)?;
     replay(&mut placement, &mut connectivity, progress)?;
     placement.report.working_bytes += connectivity.heap_bytes();
     let faces = connectivity.into_faces();
-    let mut positions: Vec<[f64; 3]> = placement.points.iter().map(|p| p.deformed).collect();
     let mut report = placement.report;
+    // The deformed positions are compacted in place, in the points' own buffer (then shrunk to
+    // its first half), rather than copied to a new buffer whose pages the kernel would have to
+    // provide; the refinement takes a copy of the rest positions first.
+    let rest: Vec<[f64; 3]> = if params.refine_iterations > 0 {
+        placement.points.iter().map(|&[p, _]| p).collect()
+    } else {
+        Vec::new()
+    };
+    let mut positions: Vec<[f64; 3]> = placement.points.into_iter().map(|[_, q]| q).collect();
+    positions.shrink_to_fit();
     if params.refine_iterations > 0 {
-        let rest: Vec<[f64; 3]> = placement.points.iter().map(|p| p.rest).collect();
         // Rest positions come from the records and the validated coarse mesh, faces from the
         // validated history, so the full rest mesh is valid; a corrupt record is still reported.
         let full_rest = TriMesh::new(rest, faces.clone())
@@ -118,7 +124,40 @@ pub fn upsample(
     Ok(Upsampled { positions, faces, report })
 }
 
-/// The coarsest level: inputs checked and scattered into full numbering.
+/// The coarsest level with the maps of its vertices, once the history and the inputs are
+/// checked (the history first: its error is reported even when the inputs are wrong too).
+///
+/// With two or more threads in the current rayon pool the history's check, which the replay
+/// needs to be unable to fail or panic, runs on a scoped thread beside the set-up: the set-up
+/// reads only the coarse vertex and face lists from the history, which stay in range whatever
+/// it holds, and its result is used only once the check has passed. The check is about half of
+/// the set-up's time on igea-loop-1m, and the set-up is serial, on the critical path.
+fn prepare<'h>(
+    history: &'h History,
+    coarse_rest: &TriMesh,
+    coarse_deformed: &[[f64; 3]],
+    params: &Params,
+) -> Result<(Placement<'h>, Connectivity<'h>), Error> {
+    let set_up = || {
+        let (mut placement, mut connectivity) = coarsest(history, coarse_rest, coarse_deformed, params)?;
+        placement.fit_coarse_maps(&mut connectivity);
+        Ok((placement, connectivity))
+    };
+    if rayon::current_num_threads() < 2 {
+        history.validate()?;
+        return set_up();
+    }
+    let (checked, level) = std::thread::scope(|scope| {
+        let check = scope.spawn(|| history.validate());
+        let level = set_up();
+        (check.join(), level)
+    });
+    checked.unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+    level
+}
+
+/// The coarsest level: inputs checked and scattered into full numbering. Never panics, even
+/// on a history that does not validate.
 fn coarsest<'h>(
     history: &'h History,
     coarse_rest: &TriMesh,
@@ -143,12 +182,17 @@ fn coarsest<'h>(
         }
     }
     let nv = history.n_full_vertices();
-    let mut points = vec![Point::default(); nv];
+    // Zeros: every point is written (here or by the split that creates it) before a fit reads
+    // it; see `Point` for why zeros and not a placeholder.
+    let mut points: Vec<Point> = vec![[[0.0; 3]; 2]; nv];
     for (ci, &v) in cv.iter().enumerate() {
-        points[v as usize] = Point { rest: coarse_rest.positions()[ci], deformed: coarse_deformed[ci] };
+        points[v as usize] = [coarse_rest.positions()[ci], coarse_deformed[ci]];
     }
     let corners: Vec<[u32; 3]> = coarse_rest.faces().iter().map(|f| f.map(|c| cv[c as usize])).collect();
     let connectivity = Connectivity::coarsest(history, params.transform, &cv, &cf, &corners);
+    // Zeros, not a placeholder map: a vertex's map is set (by `fit_coarse_maps` or by the split
+    // that creates it) before any fit reads it, and a zeroed buffer costs the set-up nothing.
+    let linear = vec![[[0.0; 3]; 3]; nv];
     let diagonal = Aabb::of(coarse_rest.positions()).map_or(0.0, |b| b.diagonal());
     let floor = (FLOOR_REL * diagonal).powi(2).max(f64::MIN_POSITIVE);
     // Points, maps and the output positions per vertex; the chunks in flight (about 10 ids per
@@ -159,7 +203,7 @@ fn coarsest<'h>(
         history,
         cond: Conditioning { tau: params.regularization, floor },
         points,
-        linear: vec![IDENTITY; nv],
+        linear,
         stencil: Vec::with_capacity(64),
         coarse_vertices: cv,
         report: Report { working_bytes, ..Report::default() },
@@ -303,12 +347,13 @@ impl Placement<'_> {
             self.count(&fit);
             if record == NO_RECORD {
                 self.linear[centre] = fit.linear;
-                self.points[centre].deformed = fit.apply(self.points[centre].rest);
+                let [p, _] = self.points[centre];
+                self.points[centre] = [p, fit.apply(p)];
             } else {
                 let c = self.history.collapse(record as usize);
                 let (s, t) = (c.kept as usize, c.removed as usize);
-                self.points[s] = Point { rest: c.kept_before, deformed: fit.apply(c.kept_before) };
-                self.points[t] = Point { rest: c.removed_position, deformed: fit.apply(c.removed_position) };
+                self.points[s] = [c.kept_before, fit.apply(c.kept_before)];
+                self.points[t] = [c.removed_position, fit.apply(c.removed_position)];
                 self.linear[s] = fit.linear;
                 self.linear[t] = fit.linear;
                 self.report.n_splits += 1;
@@ -323,7 +368,7 @@ impl Placement<'_> {
     fn prefetch(&self, stencil: &[u32]) {
         let mut sink = self.linear[stencil[0] as usize][0][0];
         for &v in stencil {
-            sink += self.points[v as usize].rest[0];
+            sink += self.points[v as usize][0][0];
         }
         std::hint::black_box(sink);
     }
