@@ -20,7 +20,8 @@ use crate::{Error, TransformUpdate};
 /// [`Task::record`] of a refit (of the stencil's centre) rather than a split's fit.
 pub(crate) const NO_RECORD: u32 = u32::MAX;
 
-/// One fit for the numeric half: its stencil is `Tasks::ids[previous end..end]`, centre first.
+/// One fit for the numeric half: its stencil, centre first and in its chunk's [`StencilForm`],
+/// is `Tasks::ids[previous end..end]`.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Task {
     /// The record whose split this fit places, or [`NO_RECORD`] for a refit of the centre
@@ -30,11 +31,24 @@ pub(crate) struct Task {
     pub end: u32,
 }
 
+/// How a chunk lists its stencils. Both give the same stencils in the end; they differ in which
+/// half of the replay removes the repeats ([`unique_into`]), so that the replay can hand that
+/// work to whichever half is ahead.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum StencilForm {
+    /// Each vertex once ([`Connectivity::stencil_into`]).
+    #[default]
+    Unique,
+    /// With repeats ([`Connectivity::corners_into`]), for the numeric half to remove.
+    Corners,
+}
+
 /// A chunk of fits in replay order, with their stencils stored flat.
 #[derive(Debug, Default)]
 pub(crate) struct Tasks {
     tasks: Vec<Task>,
     ids: Vec<u32>,
+    form: StencilForm,
 }
 
 impl Tasks {
@@ -43,7 +57,12 @@ impl Tasks {
         self.tasks.len()
     }
 
-    /// Task `k`: its record and its stencil (centre first).
+    /// The form of the stencils of [`Tasks::get`].
+    pub(crate) fn form(&self) -> StencilForm {
+        self.form
+    }
+
+    /// Task `k`: its record and its stencil (centre first) in the chunk's [`Tasks::form`].
     #[inline]
     pub(crate) fn get(&self, k: usize) -> (u32, &[u32]) {
         let start = if k == 0 { 0 } else { self.tasks[k - 1].end as usize };
@@ -60,6 +79,33 @@ impl Tasks {
     fn push(&mut self, record: u32) {
         self.tasks.push(Task { record, end: self.ids.len() as u32 });
     }
+}
+
+/// Replaces `out` with the vertices of `corners` (a centre, then face corners, as
+/// [`Connectivity::corners_into`] lists them), each once, in order of first appearance: the
+/// stencil, centre first.
+#[inline]
+pub(crate) fn unique_into(corners: &[u32], out: &mut Vec<u32>) {
+    out.clear();
+    if let Some((&centre, rest)) = corners.split_first() {
+        out.push(centre);
+        for &id in rest {
+            push_new(out, 0, id);
+        }
+    }
+}
+
+/// Appends `id` to `out` unless `out[start..]` holds it. Duplicates are found by a scan of the
+/// stencil itself: a one-ring holds a handful of vertices, and the scan saves a random access
+/// to a full-size visit array per corner. The scan runs to the end and `id` is written, then
+/// dropped when it was seen, so that neither the scan's length nor the write depends on where
+/// (or whether) it was found: an early-exit scan mispredicts a branch on most corners, and
+/// this is the inner loop of stencil building.
+#[inline]
+fn push_new(out: &mut Vec<u32>, start: usize, id: u32) {
+    let seen = out[start..].iter().fold(false, |seen, &u| seen | (u == id));
+    out.push(id);
+    out.truncate(out.len() - usize::from(seen));
 }
 
 /// How many records ahead the replay touches what a split will read. A split's reads form
@@ -136,32 +182,46 @@ impl<'h> Connectivity<'h> {
     }
 
     /// Appends `v` and its one-ring at the current level to `out`, `v` first, in the order the
-    /// corners of `v`'s faces first name them.
-    ///
-    /// Every face listed for `v` holds `v`, so each face adds its two other corners, picked by
-    /// selects rather than tested one by one against the centre. Duplicates among those are
-    /// found by a scan of the stencil itself: a one-ring holds a handful of vertices, and the
-    /// scan saves a random access to a full-size visit array per corner. The scan runs to the
-    /// end and the new id is written, then dropped when it was seen, so that neither the scan's
-    /// length nor the write depends on where (or whether) the id was found: an early-exit scan
-    /// mispredicts a branch on most corners, and this is the connectivity half's inner loop.
+    /// corners of `v`'s faces first name them: [`unique_into`] of [`Connectivity::corners_into`].
     #[inline]
     pub(crate) fn stencil_into(&self, v: usize, out: &mut Vec<u32>) {
         let start = out.len();
         out.push(v as u32);
-        let centre = v as u32;
         for &f in self.lists.faces_of(v) {
-            let [a, b, c] = self.faces[f as usize];
-            // The corners other than the centre, in corner order (with the centre at 0, 1 or 2:
-            // (b, c), (a, c) or (a, b)).
-            let first = if a == centre { b } else { a };
-            let second = if c == centre { b } else { c };
-            for id in [first, second] {
-                let seen = out[start..].iter().fold(false, |seen, &u| seen | (u == id));
-                out.push(id);
-                out.truncate(out.len() - usize::from(seen));
+            for id in self.other_corners(f, v) {
+                push_new(out, start, id);
             }
         }
+    }
+
+    /// Appends `v`, then the two corners other than `v` of each face of `v` at the current
+    /// level, in list order and with repeats: the stencil before de-duplication, which
+    /// [`unique_into`] turns into exactly what [`Connectivity::stencil_into`] gives.
+    #[inline]
+    pub(crate) fn corners_into(&self, v: usize, out: &mut Vec<u32>) {
+        out.push(v as u32);
+        for &f in self.lists.faces_of(v) {
+            out.extend(self.other_corners(f, v));
+        }
+    }
+
+    /// Appends the stencil of `v` to `out` in `out`'s form.
+    #[inline]
+    fn stencil_in_form(&self, v: usize, out: &mut Tasks) {
+        match out.form {
+            StencilForm::Unique => self.stencil_into(v, &mut out.ids),
+            StencilForm::Corners => self.corners_into(v, &mut out.ids),
+        }
+    }
+
+    /// The corners of face `f` other than `v`, in corner order. Every face listed for `v`
+    /// holds `v`, so they are picked by selects rather than each tested against `v`: with
+    /// `v` at corner 0, 1 or 2 they are `(b, c)`, `(a, c)` or `(a, b)`.
+    #[inline]
+    fn other_corners(&self, f: u32, v: usize) -> [u32; 2] {
+        let [a, b, c] = self.faces[f as usize];
+        let v = v as u32;
+        [if a == v { b } else { a }, if c == v { b } else { c }]
     }
 
     /// Starts a breadth-first growth of `rings` (whatever it holds counts as visited).
@@ -190,14 +250,20 @@ impl<'h> Connectivity<'h> {
         before..rings.len()
     }
 
-    /// Undoes up to `max_splits` more collapses, appending their fits to the cleared `out`.
-    /// Returns whether records remain.
+    /// Undoes up to `max_splits` more collapses, appending their fits to the cleared `out` with
+    /// stencils in the given form. Returns whether records remain.
     ///
     /// # Errors
     /// [`Error::Inconsistent`] at the first record that contradicts the connectivity; the tasks
     /// before it are in `out`.
-    pub(crate) fn fill(&mut self, out: &mut Tasks, max_splits: usize) -> Result<bool, Error> {
+    pub(crate) fn fill(
+        &mut self,
+        out: &mut Tasks,
+        max_splits: usize,
+        form: StencilForm,
+    ) -> Result<bool, Error> {
         out.clear();
+        out.form = form;
         let stop = self.remaining.saturating_sub(max_splits);
         while self.remaining > stop {
             let i = self.remaining - 1;
@@ -223,7 +289,7 @@ impl<'h> Connectivity<'h> {
         if !self.alive[s] || self.alive[t] {
             return Err(inconsistent("kept vertex missing or removed vertex present"));
         }
-        self.stencil_into(s, &mut out.ids);
+        self.stencil_in_form(s, out);
         out.push(i as u32);
 
         for &corner in history.renamed_corners(i) {
@@ -266,7 +332,7 @@ impl<'h> Connectivity<'h> {
         self.mark_visited(&ring);
         let n = self.grow_ring(&mut ring, 0..2).end;
         for j in 2..n {
-            self.stencil_into(ring[j] as usize, &mut out.ids);
+            self.stencil_in_form(ring[j] as usize, out);
             out.push(NO_RECORD);
         }
         self.ring = ring;
@@ -308,5 +374,46 @@ impl<'h> Connectivity<'h> {
             self.epoch = 0;
         }
         self.epoch += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use cubist_mesh::{History, shapes};
+
+    use super::*;
+
+    #[test]
+    fn both_stencil_forms_give_the_same_stencils() {
+        for mesh in [shapes::icosphere(2), shapes::grid(5, 4, 1.0)] {
+            let history = History::new(mesh.n_vertices(), mesh.n_faces());
+            let vertices: Vec<u32> = (0..mesh.n_vertices() as u32).collect();
+            let faces: Vec<u32> = (0..mesh.n_faces() as u32).collect();
+            let conn =
+                Connectivity::coarsest(&history, TransformUpdate::Kept, &vertices, &faces, mesh.faces());
+            let (mut unique, mut corners, mut stencil) = (Vec::new(), Vec::new(), Vec::new());
+            for v in 0..mesh.n_vertices() {
+                unique.clear();
+                corners.clear();
+                conn.stencil_into(v, &mut unique);
+                conn.corners_into(v, &mut corners);
+                unique_into(&corners, &mut stencil);
+                assert_eq!(stencil, unique, "vertex {v}");
+                // Each vertex once, centre first, and exactly the centre's face corners.
+                let mut plain: Vec<u32> = vec![v as u32];
+                for f in mesh.faces().iter().filter(|f| f.contains(&(v as u32))) {
+                    for &c in f {
+                        if !plain.contains(&c) {
+                            plain.push(c);
+                        }
+                    }
+                }
+                let (mut a, mut b) = (plain.clone(), unique.clone());
+                a.sort_unstable();
+                b.sort_unstable();
+                assert_eq!(a, b, "vertex {v}");
+                assert_eq!(unique[0], v as u32);
+            }
+        }
     }
 }

@@ -3,11 +3,13 @@
 //! replay is `stencils.rs`; the numeric half, `Placement`, and the scheduling of the two
 //! (side by side or alternating) are here.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use cubist_mesh::geometry::Aabb;
 use cubist_mesh::{History, TriMesh};
 
 use crate::fit::{Conditioning, Fit, FitKind, IDENTITY, Mat3, Point, fit_affine};
-use crate::stencils::{Connectivity, NO_RECORD, Tasks};
+use crate::stencils::{Connectivity, NO_RECORD, StencilForm, Tasks, unique_into};
 use crate::{Error, Params};
 
 /// Stencils whose points agree to about eight significant digits of the mesh's size carry no
@@ -195,10 +197,10 @@ fn coarsest<'h>(
     let linear = vec![[[0.0; 3]; 3]; nv];
     let diagonal = Aabb::of(coarse_rest.positions()).map_or(0.0, |b| b.diagonal());
     let floor = (FLOOR_REL * diagonal).powi(2).max(f64::MIN_POSITIVE);
-    // Points, maps and the output positions per vertex; the chunks in flight (about 10 ids per
+    // Points, maps and the output positions per vertex; the chunks in flight (about 14 ids per
     // split). The connectivity is added after the replay, when its overflow pool is largest.
     let working_bytes = nv * (std::mem::size_of::<Point>() + std::mem::size_of::<Mat3>() + 24)
-        + (CHUNKS_IN_FLIGHT + 2) * CHUNK_SPLITS * 4 * 12;
+        + (CHUNKS_IN_FLIGHT + 2) * CHUNK_SPLITS * 4 * 16;
     let placement = Placement {
         history,
         cond: Conditioning { tau: params.regularization, floor },
@@ -235,19 +237,35 @@ fn replay(
     }
     let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Tasks>(CHUNKS_IN_FLIGHT);
     let (empty_tx, empty_rx) = std::sync::mpsc::channel::<Tasks>();
+    // Chunks made and not yet taken up by the numeric half.
+    let waiting = AtomicUsize::new(0);
+    let waiting = &waiting;
     std::thread::scope(|scope| {
         let symbolic = scope.spawn(move || {
             loop {
                 // The numeric half returns every chunk it is done with; a new one is made only
                 // while the pipeline fills up.
                 let mut tasks = empty_rx.try_recv().unwrap_or_default();
-                let more = connectivity.fill(&mut tasks, CHUNK_SPLITS)?;
+                // The half that is ahead removes the stencils' repeats: this one when a chunk
+                // is already waiting, else the numeric half. Removing them is about a fifth of
+                // either half's time on igea-loop-1m, and which half is the slower one depends
+                // on who does it (and on the mesh and the machine), so it is decided chunk by
+                // chunk. Both forms give the same stencils, so the output does not depend on
+                // the choice.
+                let form = if waiting.load(Ordering::Relaxed) > 0 {
+                    StencilForm::Unique
+                } else {
+                    StencilForm::Corners
+                };
+                let more = connectivity.fill(&mut tasks, CHUNK_SPLITS, form)?;
+                waiting.fetch_add(1, Ordering::Relaxed);
                 if full_tx.send(tasks).is_err() || !more {
                     return Ok::<(), Error>(());
                 }
             }
         });
         for tasks in full_rx {
+            waiting.fetch_sub(1, Ordering::Relaxed);
             placement.perform(&tasks);
             progress(placement.report.n_splits, total);
             // The symbolic half may have finished and dropped its receiver; the chunk is then
@@ -267,7 +285,7 @@ fn alternate(
     let total = placement.history.len();
     let mut tasks = Tasks::default();
     loop {
-        let more = connectivity.fill(&mut tasks, CHUNK_SPLITS)?;
+        let more = connectivity.fill(&mut tasks, CHUNK_SPLITS, StencilForm::Unique)?;
         placement.perform(&tasks);
         progress(placement.report.n_splits, total);
         if !more {
@@ -286,7 +304,7 @@ struct Placement<'h> {
     points: Vec<Point>,
     /// Each vertex's linear map `A_v`, the prior of the next fit centred on it.
     linear: Vec<Mat3>,
-    /// Scratch: the rings of a coarse vertex.
+    /// Scratch: the rings of a coarse vertex; the de-duplicated stencil of a task.
     stencil: Vec<u32>,
     coarse_vertices: Vec<u32>,
     report: Report,
@@ -337,11 +355,19 @@ impl Placement<'_> {
     /// rest positions, `Q = A (p - p̄) + q̄`, and gives both its map; a refit re-places its
     /// centre at its own rest position.
     fn perform(&mut self, tasks: &Tasks) {
+        let mut unique = std::mem::take(&mut self.stencil);
         for k in 0..tasks.len() {
             if k + PREFETCH_AHEAD < tasks.len() {
                 self.prefetch(tasks.get(k + PREFETCH_AHEAD).1);
             }
-            let (record, stencil) = tasks.get(k);
+            let (record, ids) = tasks.get(k);
+            let stencil: &[u32] = match tasks.form() {
+                StencilForm::Unique => ids,
+                StencilForm::Corners => {
+                    unique_into(ids, &mut unique);
+                    &unique
+                }
+            };
             let centre = stencil[0] as usize;
             let fit = fit_affine(&self.points, stencil, &self.linear[centre], &self.cond);
             self.count(&fit);
@@ -359,6 +385,7 @@ impl Placement<'_> {
                 self.report.n_splits += 1;
             }
         }
+        self.stencil = unique;
     }
 
     /// Touches the points and the prior a coming fit will read, so that those cache misses
