@@ -3,11 +3,13 @@
 //! replay is `stencils.rs`; the numeric half, `Placement`, and the scheduling of the two
 //! (side by side or alternating) are here.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use cubist_mesh::geometry::Aabb;
 use cubist_mesh::{History, TriMesh};
 
 use crate::fit::{Conditioning, Fit, FitKind, IDENTITY, Mat3, Point, fit_affine};
-use crate::stencils::{Connectivity, NO_RECORD, Tasks};
+use crate::stencils::{Connectivity, NO_RECORD, StencilForm, Tasks, unique_into};
 use crate::{Error, Params};
 
 /// Stencils whose points agree to about eight significant digits of the mesh's size carry no
@@ -92,16 +94,22 @@ pub fn upsample(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Upsampled, Error> {
     params.validate()?;
-    history.validate()?;
-    let (mut placement, mut connectivity) = coarsest(history, coarse_rest, coarse_deformed, params)?;
-    placement.fit_coarse_maps(&mut connectivity);
+    let (mut placement, mut connectivity) = prepare(history, coarse_rest, coarse_deformed, params)?;
     replay(&mut placement, &mut connectivity, progress)?;
     placement.report.working_bytes += connectivity.heap_bytes();
     let faces = connectivity.into_faces();
-    let mut positions: Vec<[f64; 3]> = placement.points.iter().map(|p| p.deformed).collect();
     let mut report = placement.report;
+    // The deformed positions are compacted in place, in the points' own buffer (then shrunk to
+    // its first half), rather than copied to a new buffer whose pages the kernel would have to
+    // provide; the refinement takes a copy of the rest positions first.
+    let rest: Vec<[f64; 3]> = if params.refine_iterations > 0 {
+        placement.points.iter().map(|&[p, _]| p).collect()
+    } else {
+        Vec::new()
+    };
+    let mut positions: Vec<[f64; 3]> = placement.points.into_iter().map(|[_, q]| q).collect();
+    positions.shrink_to_fit();
     if params.refine_iterations > 0 {
-        let rest: Vec<[f64; 3]> = placement.points.iter().map(|p| p.rest).collect();
         // Rest positions come from the records and the validated coarse mesh, faces from the
         // validated history, so the full rest mesh is valid; a corrupt record is still reported.
         let full_rest = TriMesh::new(rest, faces.clone())
@@ -118,7 +126,40 @@ pub fn upsample(
     Ok(Upsampled { positions, faces, report })
 }
 
-/// The coarsest level: inputs checked and scattered into full numbering.
+/// The coarsest level with the maps of its vertices, once the history and the inputs are
+/// checked (the history first: its error is reported even when the inputs are wrong too).
+///
+/// With two or more threads in the current rayon pool the history's check, which the replay
+/// needs to be unable to fail or panic, runs on a scoped thread beside the set-up: the set-up
+/// reads only the coarse vertex and face lists from the history, which stay in range whatever
+/// it holds, and its result is used only once the check has passed. The check is about half of
+/// the set-up's time on igea-loop-1m, and the set-up is serial, on the critical path.
+fn prepare<'h>(
+    history: &'h History,
+    coarse_rest: &TriMesh,
+    coarse_deformed: &[[f64; 3]],
+    params: &Params,
+) -> Result<(Placement<'h>, Connectivity<'h>), Error> {
+    let set_up = || {
+        let (mut placement, mut connectivity) = coarsest(history, coarse_rest, coarse_deformed, params)?;
+        placement.fit_coarse_maps(&mut connectivity);
+        Ok((placement, connectivity))
+    };
+    if rayon::current_num_threads() < 2 {
+        history.validate()?;
+        return set_up();
+    }
+    let (checked, level) = std::thread::scope(|scope| {
+        let check = scope.spawn(|| history.validate());
+        let level = set_up();
+        (check.join(), level)
+    });
+    checked.unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+    level
+}
+
+/// The coarsest level: inputs checked and scattered into full numbering. Never panics, even
+/// on a history that does not validate.
 fn coarsest<'h>(
     history: &'h History,
     coarse_rest: &TriMesh,
@@ -143,23 +184,28 @@ fn coarsest<'h>(
         }
     }
     let nv = history.n_full_vertices();
-    let mut points = vec![Point::default(); nv];
+    // Zeros: every point is written (here or by the split that creates it) before a fit reads
+    // it; see `Point` for why zeros and not a placeholder.
+    let mut points: Vec<Point> = vec![[[0.0; 3]; 2]; nv];
     for (ci, &v) in cv.iter().enumerate() {
-        points[v as usize] = Point { rest: coarse_rest.positions()[ci], deformed: coarse_deformed[ci] };
+        points[v as usize] = [coarse_rest.positions()[ci], coarse_deformed[ci]];
     }
     let corners: Vec<[u32; 3]> = coarse_rest.faces().iter().map(|f| f.map(|c| cv[c as usize])).collect();
     let connectivity = Connectivity::coarsest(history, params.transform, &cv, &cf, &corners);
+    // Zeros, not a placeholder map: a vertex's map is set (by `fit_coarse_maps` or by the split
+    // that creates it) before any fit reads it, and a zeroed buffer costs the set-up nothing.
+    let linear = vec![[[0.0; 3]; 3]; nv];
     let diagonal = Aabb::of(coarse_rest.positions()).map_or(0.0, |b| b.diagonal());
     let floor = (FLOOR_REL * diagonal).powi(2).max(f64::MIN_POSITIVE);
-    // Points, maps and the output positions per vertex; the chunks in flight (about 10 ids per
+    // Points, maps and the output positions per vertex; the chunks in flight (about 14 ids per
     // split). The connectivity is added after the replay, when its overflow pool is largest.
     let working_bytes = nv * (std::mem::size_of::<Point>() + std::mem::size_of::<Mat3>() + 24)
-        + (CHUNKS_IN_FLIGHT + 2) * CHUNK_SPLITS * 4 * 12;
+        + (CHUNKS_IN_FLIGHT + 2) * CHUNK_SPLITS * 4 * 16;
     let placement = Placement {
         history,
         cond: Conditioning { tau: params.regularization, floor },
         points,
-        linear: vec![IDENTITY; nv],
+        linear,
         stencil: Vec::with_capacity(64),
         coarse_vertices: cv,
         report: Report { working_bytes, ..Report::default() },
@@ -191,19 +237,35 @@ fn replay(
     }
     let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Tasks>(CHUNKS_IN_FLIGHT);
     let (empty_tx, empty_rx) = std::sync::mpsc::channel::<Tasks>();
+    // Chunks made and not yet taken up by the numeric half.
+    let waiting = AtomicUsize::new(0);
+    let waiting = &waiting;
     std::thread::scope(|scope| {
         let symbolic = scope.spawn(move || {
             loop {
                 // The numeric half returns every chunk it is done with; a new one is made only
                 // while the pipeline fills up.
                 let mut tasks = empty_rx.try_recv().unwrap_or_default();
-                let more = connectivity.fill(&mut tasks, CHUNK_SPLITS)?;
+                // The half that is ahead removes the stencils' repeats: this one when a chunk
+                // is already waiting, else the numeric half. Removing them is about a fifth of
+                // either half's time on igea-loop-1m, and which half is the slower one depends
+                // on who does it (and on the mesh and the machine), so it is decided chunk by
+                // chunk. Both forms give the same stencils, so the output does not depend on
+                // the choice.
+                let form = if waiting.load(Ordering::Relaxed) > 0 {
+                    StencilForm::Unique
+                } else {
+                    StencilForm::Corners
+                };
+                let more = connectivity.fill(&mut tasks, CHUNK_SPLITS, form)?;
+                waiting.fetch_add(1, Ordering::Relaxed);
                 if full_tx.send(tasks).is_err() || !more {
                     return Ok::<(), Error>(());
                 }
             }
         });
         for tasks in full_rx {
+            waiting.fetch_sub(1, Ordering::Relaxed);
             placement.perform(&tasks);
             progress(placement.report.n_splits, total);
             // The symbolic half may have finished and dropped its receiver; the chunk is then
@@ -223,7 +285,7 @@ fn alternate(
     let total = placement.history.len();
     let mut tasks = Tasks::default();
     loop {
-        let more = connectivity.fill(&mut tasks, CHUNK_SPLITS)?;
+        let more = connectivity.fill(&mut tasks, CHUNK_SPLITS, StencilForm::Unique)?;
         placement.perform(&tasks);
         progress(placement.report.n_splits, total);
         if !more {
@@ -242,7 +304,7 @@ struct Placement<'h> {
     points: Vec<Point>,
     /// Each vertex's linear map `A_v`, the prior of the next fit centred on it.
     linear: Vec<Mat3>,
-    /// Scratch: the rings of a coarse vertex.
+    /// Scratch: the rings of a coarse vertex; the de-duplicated stencil of a task.
     stencil: Vec<u32>,
     coarse_vertices: Vec<u32>,
     report: Report,
@@ -293,27 +355,37 @@ impl Placement<'_> {
     /// rest positions, `Q = A (p - p̄) + q̄`, and gives both its map; a refit re-places its
     /// centre at its own rest position.
     fn perform(&mut self, tasks: &Tasks) {
+        let mut unique = std::mem::take(&mut self.stencil);
         for k in 0..tasks.len() {
             if k + PREFETCH_AHEAD < tasks.len() {
                 self.prefetch(tasks.get(k + PREFETCH_AHEAD).1);
             }
-            let (record, stencil) = tasks.get(k);
+            let (record, ids) = tasks.get(k);
+            let stencil: &[u32] = match tasks.form() {
+                StencilForm::Unique => ids,
+                StencilForm::Corners => {
+                    unique_into(ids, &mut unique);
+                    &unique
+                }
+            };
             let centre = stencil[0] as usize;
             let fit = fit_affine(&self.points, stencil, &self.linear[centre], &self.cond);
             self.count(&fit);
             if record == NO_RECORD {
                 self.linear[centre] = fit.linear;
-                self.points[centre].deformed = fit.apply(self.points[centre].rest);
+                let [p, _] = self.points[centre];
+                self.points[centre] = [p, fit.apply(p)];
             } else {
                 let c = self.history.collapse(record as usize);
                 let (s, t) = (c.kept as usize, c.removed as usize);
-                self.points[s] = Point { rest: c.kept_before, deformed: fit.apply(c.kept_before) };
-                self.points[t] = Point { rest: c.removed_position, deformed: fit.apply(c.removed_position) };
+                self.points[s] = [c.kept_before, fit.apply(c.kept_before)];
+                self.points[t] = [c.removed_position, fit.apply(c.removed_position)];
                 self.linear[s] = fit.linear;
                 self.linear[t] = fit.linear;
                 self.report.n_splits += 1;
             }
         }
+        self.stencil = unique;
     }
 
     /// Touches the points and the prior a coming fit will read, so that those cache misses
@@ -323,7 +395,7 @@ impl Placement<'_> {
     fn prefetch(&self, stencil: &[u32]) {
         let mut sink = self.linear[stencil[0] as usize][0][0];
         for &v in stencil {
-            sink += self.points[v as usize].rest[0];
+            sink += self.points[v as usize][0][0];
         }
         std::hint::black_box(sink);
     }
