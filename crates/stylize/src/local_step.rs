@@ -19,6 +19,7 @@
 
 use rayon::prelude::*;
 
+use crate::params::AdmmStart;
 use crate::rotation::{self, Mat3};
 use crate::stencil::Stencil;
 use crate::target::{SplitVec, Target};
@@ -59,15 +60,65 @@ impl<Z: SplitVec> VertexState<Z> {
 }
 
 /// The state of every vertex at the start of a run (see [`VertexState::initial`]), with the
-/// identity rotation's cubeness.
-pub fn initial_states<T: Target>(problem: &LocalProblem<'_, T>, rho0: f64) -> Vec<VertexState<T::Split>> {
-    (0..problem.normals.len())
-        .map(|vi| VertexState {
-            cubeness: problem.kappa[vi]
-                * problem.target.penalty(vi, problem.target.split(vi, problem.normals[vi])),
-            ..VertexState::initial(rho0)
+/// identity rotation's cubeness; with [`AdmmStart::Reference`] and a three-entry split (the
+/// cube, whatever its orientation), `z` and `u` as the authors' program draws them.
+/// `input_index[k]` is the input vertex of vertex `k` (the draws follow the input's order).
+pub fn initial_states<T: Target>(
+    problem: &LocalProblem<'_, T>,
+    rho0: f64,
+    start: AdmmStart,
+    input_index: &[u32],
+) -> Vec<VertexState<T::Split>> {
+    let n = problem.normals.len();
+    let draws = (start == AdmmStart::Reference && <T::Split as SplitVec>::DIM == 3).then(|| {
+        // Eigen's setRandom for doubles: -1 + 2 rand() / RAND_MAX, in storage order (the
+        // 3 x n matrix zAll column by column, then uAll).
+        let seq = glibc_rand_sequence(6 * n);
+        move |k: usize| -1.0 + 2.0 * f64::from(seq[k]) / f64::from(GLIBC_RAND_MAX)
+    });
+    (0..n)
+        .map(|vi| {
+            let mut st = VertexState {
+                cubeness: problem.kappa[vi]
+                    * problem.target.penalty(vi, problem.target.split(vi, problem.normals[vi])),
+                ..VertexState::initial(rho0)
+            };
+            if let Some(draw) = &draws {
+                let v = input_index[vi] as usize;
+                st.z = T::Split::from_slice(&[draw(3 * v), draw(3 * v + 1), draw(3 * v + 2)]);
+                st.u =
+                    T::Split::from_slice(&[draw(3 * (n + v)), draw(3 * (n + v) + 1), draw(3 * (n + v) + 2)]);
+            }
+            st
         })
         .collect()
+}
+
+/// `RAND_MAX` of glibc.
+const GLIBC_RAND_MAX: u32 = 2_147_483_647;
+
+/// The first `len` outputs of glibc's `rand()` unseeded (seed 1): its additive feedback
+/// generator `r_i = r_{i-3} + r_{i-31}`, seeded by `r_i = 16807 r_{i-1} mod (2^31 - 1)`, with
+/// the first 310 outputs discarded, each output `r_i >> 1`.
+fn glibc_rand_sequence(len: usize) -> Vec<u32> {
+    let mut r: Vec<i64> = Vec::with_capacity(344 + len);
+    r.push(1);
+    for i in 1..31 {
+        let hi = r[i - 1] / 127773;
+        let lo = r[i - 1] % 127773;
+        let mut word = 16807 * lo - 2836 * hi;
+        if word < 0 {
+            word += 2147483647;
+        }
+        r.push(word);
+    }
+    for i in 31..34 {
+        r.push(r[i - 31]);
+    }
+    for i in 34..344 + len {
+        r.push((r[i - 31] + r[i - 3]) & 0xffff_ffff);
+    }
+    r[344..].iter().map(|&x| (x as u32) >> 1).collect()
 }
 
 /// The ADMM constants (see [`crate::Params`]).
@@ -219,4 +270,16 @@ fn fit_vertex<T: Target>(
     st.cubeness = cubeness;
     st.admm_iterations = iterations as u32;
     st.converged = converged;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reference_draws_are_glibc_rand_from_seed_one() {
+        // The first outputs of glibc's unseeded rand(), as any C program on Linux prints them.
+        assert_eq!(glibc_rand_sequence(4), [1804289383, 846930886, 1681692777, 1714636915]);
+        assert!(glibc_rand_sequence(10_000).iter().all(|&x| x <= GLIBC_RAND_MAX));
+    }
 }

@@ -97,6 +97,26 @@ pub struct Params {
     /// Optional acceleration of the local-global iteration. Default [`Acceleration::None`]
     /// (the plain iteration of the paper).
     pub acceleration: Acceleration,
+    /// Where every vertex's ADMM variables `z` and `u` start. Default
+    /// [`AdmmStart::Reference`], the authors' program's start, so that runs follow the
+    /// reference's iteration counts (spot.obj 115 against its 126 with it, 110 from zero;
+    /// the same final energy to 1e-6 either way).
+    pub admm_start: AdmmStart,
+}
+
+/// The start of the ADMM variables `z`, `u` (algorithms.md: "the reference starts z and u
+/// random in [-1,1]; zero is as good").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AdmmStart {
+    /// The authors' program's values: Eigen's `setRandom` (entries `-1 + 2 rand() / RAND_MAX`)
+    /// on `z` then `u` after glibc's unseeded `rand()`, drawn in the input's vertex order.
+    /// Deterministic. Only the cube has this start (a three-entry split); other targets start
+    /// from zero.
+    #[default]
+    Reference,
+    /// `z = u = 0`.
+    Zero,
 }
 
 impl Default for Params {
@@ -121,6 +141,7 @@ impl Default for Params {
             monotone: true,
             nonnegative_weights: false,
             acceleration: Acceleration::None,
+            admm_start: AdmmStart::Reference,
         }
     }
 }

@@ -10,7 +10,7 @@ use crate::anderson::Anderson;
 use crate::energy;
 use crate::global_step::{self, GlobalSolver};
 use crate::local_step::{Admm, LocalProblem, initial_states, local_step};
-use crate::params::{Acceleration, Handle, Params};
+use crate::params::{Acceleration, AdmmStart, Handle, Params};
 use crate::regions;
 use crate::report::{IterationInfo, Report, Timings};
 use crate::stencil::Stencil;
@@ -44,6 +44,7 @@ pub struct Stylizer {
     max_iterations: usize,
     reldv_tolerance: f64,
     acceleration: Acceleration,
+    admm_start: AdmmStart,
     precompute_seconds: f64,
 }
 
@@ -145,6 +146,7 @@ impl Stylizer {
             max_iterations: params.max_iterations,
             reldv_tolerance: params.reldv_tolerance,
             acceleration: params.acceleration,
+            admm_start: params.admm_start,
             precompute_seconds,
         })
     }
@@ -224,7 +226,7 @@ impl Stylizer {
             target,
             admm: self.admm,
         };
-        let mut states = initial_states(&problem, self.rho0);
+        let mut states = initial_states(&problem, self.rho0, self.admm_start, &self.order);
         let mut rotations = vec![crate::rotation::IDENTITY; n];
         let mut b = vec![[0.0; 3]; n];
         let mut u_prev = u.clone();

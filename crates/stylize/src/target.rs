@@ -36,6 +36,8 @@ pub trait SplitVec: Copy + Send + Sync + std::fmt::Debug {
     const DIM: usize;
     /// The zero vector.
     fn zero() -> Self;
+    /// The vector with the entries of `v` (missing ones zero, extra ones ignored).
+    fn from_slice(v: &[f64]) -> Self;
     /// `a + b`.
     fn add(self, b: Self) -> Self;
     /// `a - b`.
@@ -53,6 +55,13 @@ impl<const N: usize> SplitVec for [f64; N] {
     #[inline]
     fn zero() -> Self {
         [0.0; N]
+    }
+    fn from_slice(v: &[f64]) -> Self {
+        let mut out = [0.0; N];
+        for (o, x) in out.iter_mut().zip(v) {
+            *o = *x;
+        }
+        out
     }
     #[inline]
     fn add(mut self, b: Self) -> Self {

@@ -23,17 +23,12 @@ fn load(name: &str) -> Option<TriMesh> {
     Some(clean(&mesh, &CleanParams::default()).mesh)
 }
 
-/// Iterations within 10% (the tolerance).
+/// Iterations within 10% (the tolerance). With the reference's own ADMM start
+/// ([`cubist_stylize::AdmmStart::Reference`], the default) spot.obj takes 115 iterations
+/// against 126 and bumpy.obj 181 against 178; from zero they took 107-117 and 170 (spot's
+/// count moved with round-off-level changes: near the end reldV falls by about 2% per
+/// iteration, so the crossing of 1e-3 is sensitive).
 const ITERATION_TOL: f64 = 0.10;
-/// spot.obj converges in 107 to 117 iterations against the reference's 126 (7-15% fewer) with
-/// its final energy equal to 1e-4 (0.52378 against 0.5238). Near the end reldV falls by only
-/// about 2% per iteration, so the iteration at which it crosses 1e-3 moves with round-off: the
-/// count went 113 -> 107 -> 117 -> 109 across changes that only reorder floating-point sums
-/// (the warm-started rotation fit, its LDL^T vs adjugate solve, the dissection ordering of the
-/// global step). The reference also starts z and u at random values, we at zero. Fewer
-/// iterations to the same energy; the tolerance covers the measured spread, documented here
-/// rather than hidden.
-const SPOT_ITERATION_TOL: f64 = 0.16;
 /// Final energy within 1%.
 const ENERGY_TOL: f64 = 0.01;
 
@@ -51,7 +46,7 @@ fn check(name: &str, iterations: usize, energy: f64, iteration_tol: f64) {
 
 #[test]
 fn spot_matches_the_reference() {
-    check("spot.obj", 126, 0.5238, SPOT_ITERATION_TOL);
+    check("spot.obj", 126, 0.5238, ITERATION_TOL);
 }
 
 #[test]
