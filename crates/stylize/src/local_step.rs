@@ -6,9 +6,9 @@
 //! (the target's split vector, 3 entries for the cube), `rho` -> `VertexState::rho`, `n_i` ->
 //! `normals[i]`, `lambda_i a_i` -> `kappa[i]`, `D_i W_i D~_i^T` -> `Stencil::procrustes`.
 //!
-//! The state is warm-started across outer iterations (z = u = 0, rho = rho0 at the start of a
-//! run), so after the first few outer iterations the ADMM loop takes one or two iterations per
-//! vertex. Cost per vertex: one gather of about 7 rank-one 3x3 updates, then per ADMM iteration
+//! The state is warm-started across outer iterations (at the start of a run rho = rho0 and z,
+//! u as [`crate::AdmmStart`] says: the reference's draws by default, or zero), so after the
+//! first few outer iterations the ADMM loop takes one or two iterations per vertex. Cost per vertex: one gather of about 7 rank-one 3x3 updates, then per ADMM iteration
 //! one rotation fit warm-started from the current rotation (`rotation::fit_rotation_near`,
 //! usually one or two Newton steps) and a few 3-vector operations; nothing allocates. Vertices are independent and run in parallel (rayon).
 //!
