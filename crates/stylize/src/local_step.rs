@@ -8,9 +8,11 @@
 //!
 //! The state is warm-started across outer iterations (at the start of a run rho = rho0 and z,
 //! u as [`crate::AdmmStart`] says: the reference's draws by default, or zero), so after the
-//! first few outer iterations the ADMM loop takes one or two iterations per vertex. Cost per vertex: one gather of about 7 rank-one 3x3 updates, then per ADMM iteration
-//! one rotation fit warm-started from the current rotation (`rotation::fit_rotation_near`,
-//! usually one or two Newton steps) and a few 3-vector operations; nothing allocates. Vertices are independent and run in parallel (rayon).
+//! first few outer iterations the ADMM loop takes one or two iterations per vertex. Cost per
+//! vertex: one gather of about 7 rank-one 3x3 updates, then per ADMM iteration one rotation
+//! fit warm-started from the current rotation (`rotation::fit_rotation_near`, usually one or
+//! two Newton steps) and a few 3-vector operations; nothing allocates. Vertices are
+//! independent and run in parallel (rayon).
 //!
 //! Safeguard (with `monotone`): the candidate rotation replaces the previous one only when it
 //! does not raise the vertex's objective `-tr(R S_i) + kappa_i penalty(split(R n_i))`, so the
