@@ -12,7 +12,7 @@
 //! *mean* squared distance: a squared length, which is what the decimator reports as a
 //! collapse's error.
 
-use cubist_mesh::math::Vec3;
+use cubist_mesh::math::{SymAdjugate, Vec3};
 
 /// `|det A|` must exceed this fraction of `(tr A / 3)^3` for the 3x3 system to count as well
 /// conditioned. The ratio is 1 for an isotropic `A` (a sharp corner) and 0 for a rank-deficient
@@ -96,24 +96,11 @@ impl Quadric {
         if scale.is_nan() || scale <= 0.0 {
             return None;
         }
-        // Cofactors of the symmetric matrix.
-        let c00 = a11 * a22 - a12 * a12;
-        let c01 = a02 * a12 - a01 * a22;
-        let c02 = a01 * a12 - a02 * a11;
-        let c11 = a00 * a22 - a02 * a02;
-        let c12 = a01 * a02 - a00 * a12;
-        let c22 = a00 * a11 - a01 * a01;
-        let det = a00 * c00 + a01 * c01 + a02 * c02;
-        if det.is_nan() || det.abs() <= DET_REL * scale * scale * scale {
+        let adj = SymAdjugate::of([a00, a01, a02, a11, a12, a22]);
+        if adj.det.is_nan() || adj.det.abs() <= DET_REL * scale * scale * scale {
             return None;
         }
-        let (b0, b1, b2) = (-m[3], -m[6], -m[8]);
-        let inv = 1.0 / det;
-        let p = [
-            (c00 * b0 + c01 * b1 + c02 * b2) * inv,
-            (c01 * b0 + c11 * b1 + c12 * b2) * inv,
-            (c02 * b0 + c12 * b1 + c22 * b2) * inv,
-        ];
+        let p = adj.solve([-m[3], -m[6], -m[8]]);
         p.iter().all(|x| x.is_finite()).then_some(p)
     }
 }

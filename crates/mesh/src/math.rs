@@ -37,6 +37,44 @@ pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
+/// A symmetric 3x3 matrix `A` through its adjugate: the cofactors `C` (symmetric too) and
+/// `det A = a00 c00 + a01 c01 + a02 c02`, so `A x = b` is `x = C b / det` with one division,
+/// and Sylvester's leading minors (`a00`, `c22`, `det`) come for free. The decimator's
+/// quadric minimiser and the rotation fit's Newton step both solve such systems.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SymAdjugate {
+    /// `[c00, c01, c02, c11, c12, c22]`.
+    pub c: [f64; 6],
+    /// `det A`.
+    pub det: f64,
+}
+
+impl SymAdjugate {
+    /// Of the matrix with upper triangle `[a00, a01, a02, a11, a12, a22]`.
+    #[inline]
+    pub fn of([a00, a01, a02, a11, a12, a22]: [f64; 6]) -> Self {
+        let c00 = a11 * a22 - a12 * a12;
+        let c01 = a02 * a12 - a01 * a22;
+        let c02 = a01 * a12 - a02 * a11;
+        let c11 = a00 * a22 - a02 * a02;
+        let c12 = a01 * a02 - a00 * a12;
+        let c22 = a00 * a11 - a01 * a01;
+        Self { c: [c00, c01, c02, c11, c12, c22], det: a00 * c00 + a01 * c01 + a02 * c02 }
+    }
+
+    /// `A^-1 b = C b / det`.
+    #[inline]
+    pub fn solve(&self, b: Vec3) -> Vec3 {
+        let [c00, c01, c02, c11, c12, c22] = self.c;
+        let inv = 1.0 / self.det;
+        [
+            (c00 * b[0] + c01 * b[1] + c02 * b[2]) * inv,
+            (c01 * b[0] + c11 * b[1] + c12 * b[2]) * inv,
+            (c02 * b[0] + c12 * b[1] + c22 * b[2]) * inv,
+        ]
+    }
+}
+
 /// Euclidean norm.
 #[inline]
 pub fn norm(a: Vec3) -> f64 {

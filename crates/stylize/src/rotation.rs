@@ -27,6 +27,7 @@
 //!
 //! Shapes: `Mat3` is row-major `[[f64; 3]; 3]`, `m[r][c]`.
 
+use cubist_mesh::math::SymAdjugate;
 pub use cubist_mesh::math::{Mat3, det, mul, mul_transpose_vec, mul_vec, trace_product, transpose};
 
 /// The identity.
@@ -106,24 +107,13 @@ pub fn refine_rotation(s: &Mat3, guess: &Mat3) -> Option<Mat3> {
         let a01 = -0.5 * (m[0][1] + m[1][0]);
         let a02 = -0.5 * (m[0][2] + m[2][0]);
         let a12 = -0.5 * (m[1][2] + m[2][1]);
-        let c00 = a11 * a22 - a12 * a12;
-        let c11 = a00 * a22 - a02 * a02;
-        let c22 = a00 * a11 - a01 * a01;
-        let c01 = a02 * a12 - a01 * a22;
-        let c02 = a01 * a12 - a02 * a11;
-        let c12 = a01 * a02 - a00 * a12;
-        let det = a00 * c00 + a01 * c01 + a02 * c02;
+        let adj = SymAdjugate::of([a00, a01, a02, a11, a12, a22]);
         let t = MIN_PIVOT * scale;
         // Negated so that NaN (a non-finite guess) also returns None.
-        if !(a00 > t && c22 > t * a00 && det > t * c22) {
+        if !(a00 > t && adj.c[5] > t * a00 && adj.det > t * adj.c[5]) {
             return None;
         }
-        let inv_det = 1.0 / det;
-        let w = [
-            (c00 * g[0] + c01 * g[1] + c02 * g[2]) * inv_det,
-            (c01 * g[0] + c11 * g[1] + c12 * g[2]) * inv_det,
-            (c02 * g[0] + c12 * g[1] + c22 * g[2]) * inv_det,
-        ];
+        let w = adj.solve(g);
         let h2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
         q = quaternion_product([1.0, 0.5 * w[0], 0.5 * w[1], 0.5 * w[2]], q);
         if h2 <= REFINE_TOL * REFINE_TOL {

@@ -26,6 +26,8 @@
 //! [`AnyTarget`] is the closed set of them that the driver dispatches over once per run, so the
 //! local step is monomorphised per target (the cube path is the same machine code as before).
 
+use cubist_mesh::math::{cross, dot};
+
 use crate::Error;
 use crate::polyhedron::{self, Polyhedron};
 use crate::rotation::{self, Mat3};
@@ -353,11 +355,11 @@ impl GeneralNormals {
         let mut facets = Vec::new();
         for (i, bi) in b.iter().enumerate() {
             for bj in &b[i + 1..] {
-                let c = cross3(bi, bj);
-                let l = dot3(&c, &c).sqrt();
+                let c = cross(*bi, *bj);
+                let l = dot(c, c).sqrt();
                 if l > PARALLEL_TOL {
                     let nu = c.map(|x| x / l);
-                    facets.push((nu, b.iter().map(|bl| dot3(bl, &nu).abs()).sum()));
+                    facets.push((nu, b.iter().map(|bl| dot(*bl, nu).abs()).sum()));
                 }
             }
         }
@@ -372,18 +374,18 @@ impl GeneralNormals {
     /// Whether `x` lies in the zonotope `t Z` (then the z-step's minimiser is 0); always
     /// `false` when the normals span less than 3 dimensions.
     fn in_zonotope(&self, x: [f64; 3], t: f64) -> bool {
-        !self.facets.is_empty() && self.facets.iter().all(|(nu, h)| dot3(nu, &x).abs() <= t * h)
+        !self.facets.is_empty() && self.facets.iter().all(|(nu, h)| dot(*nu, x).abs() <= t * h)
     }
 
     /// The z-step with its duality gap (see the type's doc).
     pub fn prox_certified(&self, x: [f64; 3], t: f64) -> ProxResult {
         let mut w = [0.0; polyhedron::MAX_NORMALS];
         let mut z = x;
-        let tol = PROX_GAP_TOL * (1.0 + dot3(&x, &x));
+        let tol = PROX_GAP_TOL * (1.0 + dot(x, x));
         let mut gap = f64::INFINITY;
         for sweep in 1..=PROX_MAX_SWEEPS {
             for (wj, b) in w.iter_mut().zip(&self.b) {
-                let new = (*wj + dot3(b, &z)).clamp(-t, t);
+                let new = (*wj + dot(*b, z)).clamp(-t, t);
                 let d = new - *wj;
                 if d != 0.0 {
                     z = [z[0] - d * b[0], z[1] - d * b[1], z[2] - d * b[2]];
@@ -394,7 +396,7 @@ impl GeneralNormals {
                 .iter()
                 .zip(&self.b)
                 .map(|(wj, b)| {
-                    let c = dot3(b, &z);
+                    let c = dot(*b, z);
                     t * c.abs() - wj * c
                 })
                 .sum();
@@ -437,8 +439,8 @@ impl GeneralNormals {
         }
         let f = &free[..n_free];
         // Gram system G a = B_F y, G = B_F B_F^T; then z = y - B_F^T a.
-        let g = |p: usize, q: usize| dot3(&self.b[f[p]], &self.b[f[q]]);
-        let rhs: [f64; 3] = std::array::from_fn(|p| if p < n_free { dot3(&self.b[f[p]], &y) } else { 0.0 });
+        let g = |p: usize, q: usize| dot(self.b[f[p]], self.b[f[q]]);
+        let rhs: [f64; 3] = std::array::from_fn(|p| if p < n_free { dot(self.b[f[p]], y) } else { 0.0 });
         let a: [f64; 3] = match n_free {
             0 => [0.0; 3],
             1 => [rhs[0], 0.0, 0.0],
@@ -483,7 +485,7 @@ impl GeneralNormals {
             .iter()
             .zip(&self.b)
             .map(|(wj, b)| {
-                let c = dot3(b, &z);
+                let c = dot(*b, z);
                 t * c.abs() - wj * c
             })
             .sum();
@@ -494,16 +496,6 @@ impl GeneralNormals {
 /// Below this determinant the free normals' Gram matrix is treated as singular (nearly
 /// parallel normals) and the polish is skipped.
 const GRAM_TOL: f64 = 1e-10;
-
-#[inline]
-fn dot3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-fn cross3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
 
 impl Target for GeneralNormals {
     type Split = [f64; 3];
@@ -524,7 +516,7 @@ impl Target for GeneralNormals {
 
     #[inline]
     fn penalty(&self, _vi: usize, y: [f64; 3]) -> f64 {
-        self.b.iter().map(|b| dot3(b, &y).abs()).sum()
+        self.b.iter().map(|b| dot(*b, y).abs()).sum()
     }
 }
 
