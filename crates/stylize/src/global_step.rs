@@ -29,6 +29,11 @@
 //! The arithmetic is the same whether `join` runs the halves in parallel or one after the
 //! other, so the result does not depend on the thread count. faer's own parallel
 //! substitution was measured 4-8x slower for three columns on this 2-core machine (issue 4).
+//!
+//! Tried and dropped: storing the row indices once per fundamental supernode (a run of
+//! columns sharing their rows below; 812,823 indices become 137,916 on bumpy.obj) with the
+//! same arithmetic order. The extra short loops per column cost more than the index traffic
+//! saves: the global step was 7-15% slower on bumpy.obj, one thread, run alternately.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;

@@ -326,11 +326,29 @@ pub enum Acceleration {
     None,
     /// Anderson acceleration (type II) over the last `m` iterates of the deformed positions,
     /// safeguarded: a step that does not lower the energy is replaced by the plain one.
+    ///
+    /// It also solves each local step [`ANDERSON_TIGHTENING`] times more tightly (`abstol` and
+    /// `reltol` divided by it). Anderson treats the iteration as a fixed-point map of the
+    /// positions alone. With the reference's tolerances the warm-started ADMM stops after
+    /// about one iteration per vertex (1.1 on bumpy.obj), so the rotations still depend on the
+    /// `z`, `u` carried over from earlier outer iterations, and the map is not a function of
+    /// the positions. The slow mode of the plain run is that drift of the ADMM state. On
+    /// bumpy.obj, accelerating the positions alone with the reference's tolerances took 46
+    /// iterations but stopped 1.1% above the plain energy; adding `z`, `u` to the accelerated
+    /// vector (in several scalings) never reached the plain energy in fewer than 73. With the
+    /// tighter local step it takes 24 iterations, at 5.4 ADMM iterations per vertex, and
+    /// ends 0.04% below the plain energy.
     Anderson {
         /// History length, `1..=20`; 5 is typical.
         m: usize,
     },
 }
+
+/// How much more tightly [`Acceleration::Anderson`] solves the local step: ADMM's `abstol`
+/// and `reltol` are divided by this (1e-6 and 1e-4 from the defaults). With 100 instead, the
+/// local step costs about twice as much again and saves no outer iterations: bumpy.obj takes
+/// 25 iterations against 24.
+pub const ANDERSON_TIGHTENING: f64 = 10.0;
 
 impl Params {
     /// Checks ranges; every violation names the field.

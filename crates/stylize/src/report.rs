@@ -57,6 +57,8 @@ pub struct Report {
     pub stopped: bool,
     /// Outer iterations whose accelerated step was accepted (0 without acceleration).
     pub accelerated_steps: usize,
+    /// Accelerated iterates that the safeguard rejected; each cost one extra local step.
+    pub rejected_steps: usize,
     /// Vertices, faces and pinned vertices of the problem.
     pub vertices: usize,
     /// Faces.

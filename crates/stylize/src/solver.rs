@@ -10,7 +10,7 @@ use crate::anderson::Anderson;
 use crate::energy;
 use crate::global_step::{self, GlobalSolver};
 use crate::local_step::{Admm, LocalProblem, initial_states, local_step};
-use crate::params::{Acceleration, AdmmStart, Handle, Params};
+use crate::params::{ANDERSON_TIGHTENING, Acceleration, AdmmStart, Handle, Params};
 use crate::regions;
 use crate::report::{IterationInfo, Report, Timings};
 use crate::stencil::Stencil;
@@ -116,9 +116,13 @@ impl Stylizer {
         pinned_internal.sort_unstable();
         let global = GlobalSolver::new(&stencil, rest_mesh.positions(), &pinned_internal)?;
 
+        let tightening = match params.acceleration {
+            Acceleration::None => 1.0,
+            Acceleration::Anderson { .. } => ANDERSON_TIGHTENING,
+        };
         let admm = Admm {
-            abstol: params.abstol,
-            reltol: params.reltol,
+            abstol: params.abstol / tightening,
+            reltol: params.reltol / tightening,
             mu: params.mu,
             tau: params.tau,
             max_iterations: params.max_admm_iterations,
@@ -248,6 +252,7 @@ impl Stylizer {
             converged: false,
             stopped: false,
             accelerated_steps: 0,
+            rejected_steps: 0,
             vertices: n,
             faces: self.rest_mesh.n_faces(),
             pinned: self.pinned.len(),
@@ -280,6 +285,7 @@ impl Stylizer {
                 if trial <= last_energy {
                     report.accelerated_steps += 1;
                 } else {
+                    report.rejected_steps += 1;
                     u.copy_from_slice(&plain);
                     states.copy_from_slice(&backup);
                     if let Some(acc) = anderson.as_mut() {

@@ -292,6 +292,7 @@ fn anderson_reaches_the_same_energy() {
         assert!(w[1] <= w[0] + ROUNDOFF * w[0].abs(), "{} -> {}", w[0], w[1]);
     }
     assert!(acc.report.converged);
+    assert!(3 * e_acc.len() <= e_plain.len(), "{} vs {} iterations", e_acc.len(), e_plain.len());
     let rel = (acc.report.energy - plain.report.energy).abs() / plain.report.energy;
     assert!(rel < 5e-3, "energy {} vs {}", acc.report.energy, plain.report.energy);
     eprintln!(
