@@ -80,11 +80,24 @@ pub struct Cache {
 #[derive(Debug)]
 pub enum Lookup {
     /// A valid entry: its payload.
-    Hit(Vec<u8>),
+    Hit(Payload),
     /// No entry for the key.
     Miss,
     /// An entry exists but fails a check; the reason.
     Corrupt(String),
+}
+
+/// A valid entry's payload: the entry as read, dereferencing to the bytes after its header.
+/// (Dropping the header from the `Vec` instead would move the whole payload, 74 MB for a
+/// million-face scan's decimation.)
+#[derive(Debug)]
+pub struct Payload(Vec<u8>);
+
+impl std::ops::Deref for Payload {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        &self.0[HEADER_BYTES..]
+    }
 }
 
 /// One entry as listed by [`Cache::list`].
@@ -163,9 +176,7 @@ impl Cache {
                     // Only gc's ordering depends on this; failure (read-only cache) is fine.
                     let _ = f.set_modified(SystemTime::now());
                 }
-                let mut bytes = bytes;
-                bytes.drain(..HEADER_BYTES);
-                Lookup::Hit(bytes)
+                Lookup::Hit(Payload(bytes))
             }
             Err(reason) => Lookup::Corrupt(reason),
         }
@@ -435,7 +446,7 @@ mod tests {
         assert!(matches!(cache.read(Stage::Clean.slot(), &key), Lookup::Miss));
         cache.write(Stage::Clean.slot(), &key, &payload).unwrap();
         match cache.read(Stage::Clean.slot(), &key) {
-            Lookup::Hit(p) => assert_eq!(p, payload),
+            Lookup::Hit(p) => assert_eq!(*p, payload[..]),
             other => panic!("{other:?}"),
         }
         let path = cache.entry_path(Stage::Clean.slot(), &key);

@@ -51,7 +51,7 @@ pub mod stages;
 pub mod study;
 mod validate;
 
-pub use cache::{Cache, GcPolicy, Lookup};
+pub use cache::{Cache, GcPolicy, Lookup, Payload};
 pub use config::{Config, Override};
 pub use error::{Error, Problem};
 pub use key::Key;
