@@ -43,6 +43,7 @@ mod params;
 pub mod polyhedron;
 mod regions;
 mod report;
+mod rigid;
 pub mod rotation;
 mod solver;
 mod stencil;

@@ -338,6 +338,12 @@ pub enum Acceleration {
     /// vector (in several scalings) never reached the plain energy in fewer than 73. With the
     /// tighter local step it takes 24 iterations, at 5.4 ADMM iterations per vertex, and
     /// ends 0.04% below the plain energy.
+    ///
+    /// After Anderson's step, each connected component with a single pinned vertex is also
+    /// turned once more by the rigid rotation its last plain step made (rotation momentum,
+    /// see `rigid.rs`): the other slow mode is a whole component slowly turning towards the
+    /// axes, which a linear extrapolation cannot follow (kleinBottle.obj: 203 iterations
+    /// without it, 54 with it, against 432 plain).
     Anderson {
         /// History length, `1..=20`; 5 is typical.
         m: usize,

@@ -13,6 +13,7 @@ use crate::local_step::{Admm, LocalProblem, initial_states, local_step};
 use crate::params::{ANDERSON_TIGHTENING, Acceleration, AdmmStart, Handle, Params};
 use crate::regions;
 use crate::report::{IterationInfo, Report, Timings};
+use crate::rigid::RigidParts;
 use crate::stencil::Stencil;
 use crate::target::{AnyTarget, Target};
 use crate::{Error, Stylized};
@@ -44,6 +45,8 @@ pub struct Stylizer {
     max_iterations: usize,
     reldv_tolerance: f64,
     acceleration: Acceleration,
+    /// With acceleration: the components that the rotation momentum may turn.
+    rigid: Option<RigidParts>,
     admm_start: AdmmStart,
     precompute_seconds: f64,
 }
@@ -115,6 +118,10 @@ impl Stylizer {
         let mut pinned_internal: Vec<u32> = pinned.iter().map(|&p| internal_of[p as usize]).collect();
         pinned_internal.sort_unstable();
         let global = GlobalSolver::new(&stencil, rest_mesh.positions(), &pinned_internal)?;
+        let rigid = match params.acceleration {
+            Acceleration::None => None,
+            Acceleration::Anderson { .. } => Some(RigidParts::new(&rest_mesh, &pinned_internal)),
+        };
 
         let tightening = match params.acceleration {
             Acceleration::None => 1.0,
@@ -150,6 +157,7 @@ impl Stylizer {
             max_iterations: params.max_iterations,
             reldv_tolerance: params.reldv_tolerance,
             acceleration: params.acceleration,
+            rigid,
             admm_start: params.admm_start,
             precompute_seconds,
         })
@@ -346,6 +354,9 @@ impl Stylizer {
                 plain.copy_from_slice(&u);
                 // u_prev = x_k, u = G(x_k).
                 accelerated = acc.extrapolate(&u_prev, &plain, &mut u);
+                if let Some(rigid) = &self.rigid {
+                    accelerated |= rigid.extrapolate(&u_prev, &plain, &mut u);
+                }
                 timings.global += t.elapsed().as_secs_f64();
             }
         }

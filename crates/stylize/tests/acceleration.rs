@@ -44,3 +44,10 @@ fn anderson_takes_three_times_fewer_iterations_on_spot() {
 fn anderson_takes_three_times_fewer_iterations_on_fandisk() {
     check("fandisk.obj");
 }
+
+/// Non-orientable and self-intersecting; its slow mode is a rigid rotation of the whole
+/// shape, which the rotation momentum follows (2.1x fewer iterations without it).
+#[test]
+fn anderson_takes_three_times_fewer_iterations_on_the_klein_bottle() {
+    check("kleinBottle.obj");
+}
