@@ -42,14 +42,17 @@ fn energy_never_rises() {
 fn the_result_does_not_depend_on_the_thread_count() {
     // Large enough for the local step's chunks and the solve's two halves to run in parallel.
     let mesh = scaled(&shapes::torus(96, 48, 1.0, 0.4), [1.0, 0.7, 0.9]);
-    let on = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| stylize(&mesh, &Params::default()).unwrap())
-    };
-    let (one, three) = (on(1), on(3));
-    assert!(one.positions == three.positions, "positions differ");
-    assert_eq!(one.report.iterations, three.report.iterations);
-    assert_eq!(one.report.energy.to_bits(), three.report.energy.to_bits());
+    let accelerated = Params { acceleration: Acceleration::Anderson { m: 5 }, ..Params::default() };
+    for params in [Params::default(), accelerated] {
+        let on = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| stylize(&mesh, &params).unwrap())
+        };
+        let (one, three) = (on(1), on(3));
+        assert!(one.positions == three.positions, "positions differ");
+        assert_eq!(one.report.iterations, three.report.iterations);
+        assert_eq!(one.report.energy.to_bits(), three.report.energy.to_bits());
+    }
 }
 
 #[test]
