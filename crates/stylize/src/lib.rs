@@ -49,7 +49,7 @@ mod stencil;
 pub mod target;
 
 pub use error::Error;
-pub use params::{Acceleration, AdmmStart, Handle, Orientation, Params, Region, Selection};
+pub use params::{Acceleration, AdmmStart, Gauge, Handle, Orientation, Params, Region, Selection};
 pub use polyhedron::Polyhedron;
 pub use report::{IterationInfo, Report, Timings};
 pub use solver::Stylizer;

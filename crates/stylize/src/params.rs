@@ -81,8 +81,12 @@ pub struct Params {
     pub labels: Option<Vec<u32>>,
     /// Pinned handles: vertices that stay exactly at their rest positions ([LJ19] section 5).
     /// Default none (then one vertex per connected component is fixed, which removes only the
-    /// translation).
+    /// translation; see [`Params::gauge`]).
     pub handles: Vec<Handle>,
+    /// Where a connected component without a handle is placed: the energy sees only edge
+    /// vectors, so it fixes such a component's shape but not its translation. Default
+    /// [`Gauge::PinnedVertex`], the reference's.
+    pub gauge: Gauge,
     /// Keep a vertex's previous rotation when the ADMM result would raise its local energy,
     /// which makes the total energy non-increasing (the reference has no such guard). Default
     /// `true`; at convergence it changes nothing.
@@ -102,6 +106,30 @@ pub struct Params {
     /// reference's iteration counts (spot.obj 115 against its 126 with it, 110 from zero;
     /// the same final energy to 1e-6 either way).
     pub admm_start: AdmmStart,
+}
+
+/// The translation of a connected component without a handle (its gauge: the energy of
+/// [LJ19] eq. 1 and the local step see only edge vectors, and the component's pinned vertex
+/// only makes the global step's system definite).
+///
+/// The choice translates the component's result and changes nothing else: the iteration runs
+/// with the pinned vertex either way, so the iterations and energies are the same bit for bit.
+/// It matters when results are compared: with [`Gauge::PinnedVertex`] two runs whose
+/// shapes agree closely but whose pinned vertices differ (a decimated mesh's first corner is
+/// not the full mesh's) are offset by how their shapes differ near their own pins, which issue
+/// 5 measured at half of the bunny's Hausdorff mean; [`Gauge::Centroid`] makes the offset the
+/// least-squares one, so the two results only differ by their shapes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Gauge {
+    /// The first corner of the component's first face stays at its rest position, bit for
+    /// bit: the reference pins that vertex (algorithms.md section 1).
+    #[default]
+    PinnedVertex,
+    /// The component is translated, after the iteration, so that the mean of its vertices
+    /// weighted by their rest barycentric areas `a_i` (the weights of the cubeness term) is
+    /// the rest one: the result of fixing each component's mean instead of one vertex.
+    Centroid,
 }
 
 /// The start of the ADMM variables `z`, `u` (algorithms.md: "the reference starts z and u
@@ -138,6 +166,7 @@ impl Default for Params {
             target: Polyhedron::Cube,
             labels: None,
             handles: Vec::new(),
+            gauge: Gauge::PinnedVertex,
             monotone: true,
             nonnegative_weights: false,
             acceleration: Acceleration::None,

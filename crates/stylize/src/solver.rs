@@ -4,13 +4,14 @@
 use std::ops::ControlFlow;
 use std::time::Instant;
 
+use cubist_mesh::math::sub;
 use cubist_mesh::{Components, Normalization, TriMesh, geometry};
 
 use crate::anderson::Anderson;
 use crate::energy;
 use crate::global_step::{self, GlobalSolver};
 use crate::local_step::{Admm, LocalProblem, initial_states, local_step};
-use crate::params::{Acceleration, AdmmStart, Handle, Params};
+use crate::params::{Acceleration, AdmmStart, Gauge, Handle, Params};
 use crate::regions;
 use crate::report::{IterationInfo, Report, Timings};
 use crate::stencil::Stencil;
@@ -21,6 +22,21 @@ use crate::{Error, Stylized};
 /// update is round-off, about 1e4 ulps: the run has converged even when `reldV` is a ratio of
 /// two round-off quantities (with `lambda = 0` the deformation itself is zero).
 const ROUNDOFF_FLOOR: f64 = 1e-12;
+
+/// Marks, in [`Stylizer`]'s `free_of`, a vertex of a component that has a handle.
+const HELD: u32 = u32::MAX;
+
+/// A connected component without a handle: one of its vertices is pinned only to fix its
+/// translation (see [`Gauge`]).
+#[derive(Debug, Clone, Copy)]
+struct FreeComponent {
+    /// The pinned vertex (internal index).
+    pin: u32,
+    /// `sum a_i` over the component's vertices (rest barycentric areas, normalised frame).
+    area: f64,
+    /// `sum a_i v_i / sum a_i`: the rest mean that [`Gauge::Centroid`] restores.
+    rest_mean: [f64; 3],
+}
 
 /// A mesh prepared for stylization: normalised rest geometry, spokes-and-rims operators,
 /// per-vertex weights and the factored pinned Laplacian. Build once, [`run`](Self::run) as often
@@ -35,8 +51,16 @@ pub struct Stylizer {
     stencil: Stencil,
     global: GlobalSolver,
     pinned: Vec<u32>,
-    /// The pinned vertices' input positions, written back bit for bit.
+    /// The input positions of the vertices that end exactly at rest, written back bit for bit:
+    /// the handles, and with [`Gauge::PinnedVertex`] the free components' pins.
     pinned_input: Vec<(u32, [f64; 3])>,
+    /// The components without a handle, and for each internal vertex its index there (or
+    /// [`HELD`]).
+    free: Vec<FreeComponent>,
+    free_of: Vec<u32>,
+    /// Rest barycentric areas `a_i` (the weights of [`Gauge::Centroid`]'s mean).
+    areas: Vec<f64>,
+    gauge: Gauge,
     /// The input vertex at each internal position (see `new`).
     order: Vec<u32>,
     admm: Admm,
@@ -111,7 +135,17 @@ impl Stylizer {
             });
         }
 
-        let pinned = resolve_pins(mesh, &params.handles)?;
+        let pins = resolve_pins(mesh, &params.handles)?;
+        let (free, free_of) = free_components(&pins, &order, &internal_of, rest_mesh.positions(), &areas);
+        let pinned = pins.pinned;
+        let at_rest: Vec<u32> = match params.gauge {
+            Gauge::PinnedVertex => pinned.clone(),
+            Gauge::Centroid => pinned
+                .iter()
+                .copied()
+                .filter(|p| free_of[internal_of[*p as usize] as usize] == HELD)
+                .collect(),
+        };
         let mut pinned_internal: Vec<u32> = pinned.iter().map(|&p| internal_of[p as usize]).collect();
         pinned_internal.sort_unstable();
         let global = GlobalSolver::new(&stencil, rest_mesh.positions(), &pinned_internal)?;
@@ -138,8 +172,12 @@ impl Stylizer {
             target,
             stencil,
             global,
-            pinned_input: pinned.iter().map(|&p| (p, mesh.positions()[p as usize])).collect(),
+            pinned_input: at_rest.iter().map(|&p| (p, mesh.positions()[p as usize])).collect(),
             pinned,
+            free,
+            free_of,
+            areas,
+            gauge: params.gauge,
             order,
             admm,
             rho0: params.rho0,
@@ -216,7 +254,15 @@ impl Stylizer {
                 if let Some(vi) = p.iter().position(|q| !q.iter().all(|x| x.is_finite())) {
                     return Err(Error::NonFinite { stage: "initial positions", vertex: vi });
                 }
-                self.order.iter().map(|&v| self.normalization.apply(p[v as usize])).collect()
+                let mut u: Vec<[f64; 3]> =
+                    self.order.iter().map(|&v| self.normalization.apply(p[v as usize])).collect();
+                // The energy ignores a free component's translation and the global step puts its
+                // pin back at rest, so start there: the first `reldV` then measures a change of
+                // shape, not the start's gauge (a centroid-gauge result warm-starts as itself).
+                let to_rest: Vec<[f64; 3]> =
+                    self.free.iter().map(|c| sub(rest[c.pin as usize], u[c.pin as usize])).collect();
+                self.translate_free(&mut u, &to_rest);
+                u
             }
         };
         let problem = LocalProblem {
@@ -347,6 +393,11 @@ impl Stylizer {
         report.admm_not_converged = states.iter().filter(|s| !s.converged).count();
         timings.total = timings.precompute + start.elapsed().as_secs_f64();
         report.seconds = timings;
+        if self.gauge == Gauge::Centroid {
+            let to_mean: Vec<[f64; 3]> =
+                self.free_means(&u).iter().zip(&self.free).map(|(m, c)| sub(c.rest_mean, *m)).collect();
+            self.translate_free(&mut u, &to_mean);
+        }
         let mut positions = vec![[0.0; 3]; n];
         for (&v, &q) in self.order.iter().zip(&u) {
             positions[v as usize] = self.normalization.invert(q);
@@ -356,6 +407,72 @@ impl Stylizer {
         }
         Ok(Stylized { positions, report })
     }
+}
+
+impl Stylizer {
+    /// Adds `offsets[c]` to every vertex of free component `c` (internal order).
+    fn translate_free(&self, u: &mut [[f64; 3]], offsets: &[[f64; 3]]) {
+        for (q, &c) in u.iter_mut().zip(&self.free_of) {
+            if c != HELD {
+                let t = offsets[c as usize];
+                *q = [q[0] + t[0], q[1] + t[1], q[2] + t[2]];
+            }
+        }
+    }
+
+    /// `sum a_i u_i / sum a_i` over each free component, summed in internal vertex order (so
+    /// the same bits at any thread count).
+    fn free_means(&self, u: &[[f64; 3]]) -> Vec<[f64; 3]> {
+        let mut sums = vec![[0.0; 3]; self.free.len()];
+        for ((q, &c), &a) in u.iter().zip(&self.free_of).zip(&self.areas) {
+            if c != HELD {
+                let s = &mut sums[c as usize];
+                for k in 0..3 {
+                    s[k] += a * q[k];
+                }
+            }
+        }
+        sums.iter().zip(&self.free).map(|(s, c)| s.map(|x| x / c.area)).collect()
+    }
+}
+
+/// The free components of `pins` with their rest means, and for each internal vertex its
+/// index among them or [`HELD`].
+fn free_components(
+    pins: &Pins,
+    order: &[u32],
+    internal_of: &[u32],
+    rest: &[[f64; 3]],
+    areas: &[f64],
+) -> (Vec<FreeComponent>, Vec<u32>) {
+    let mut index_of = vec![HELD; pins.components.count];
+    let mut free: Vec<FreeComponent> = pins
+        .free
+        .iter()
+        .enumerate()
+        .map(|(fi, &(c, p))| {
+            index_of[c as usize] = fi as u32;
+            FreeComponent { pin: internal_of[p as usize], area: 0.0, rest_mean: [0.0; 3] }
+        })
+        .collect();
+    let free_of: Vec<u32> = order
+        .iter()
+        .map(|&v| pins.components.vertex_component[v as usize].map_or(HELD, |c| index_of[c as usize]))
+        .collect();
+    for ((&c, p), &a) in free_of.iter().zip(rest).zip(areas) {
+        if c != HELD {
+            let f = &mut free[c as usize];
+            f.area += a;
+            for k in 0..3 {
+                f.rest_mean[k] += a * p[k];
+            }
+        }
+    }
+    for f in &mut free {
+        // Faces are non-degenerate (checked), so every component has a positive area.
+        f.rest_mean = f.rest_mean.map(|x| x / f.area);
+    }
+    (free, free_of)
 }
 
 /// `(max|U - U_prev| / max|U - V|, max|U - U_prev|)`, infinity norms over all coordinates;
@@ -404,10 +521,19 @@ fn check_nondegenerate(mesh: &TriMesh) -> Result<(), Error> {
     }
 }
 
+/// What [`resolve_pins`] found.
+struct Pins {
+    /// Every pinned vertex (input indices), sorted.
+    pinned: Vec<u32>,
+    /// `(component, pinned vertex)` for each component without a handle.
+    free: Vec<(u32, u32)>,
+    components: Components,
+}
+
 /// The user's handles as vertex indices, plus, for every connected component without a
 /// handle, the first corner of its first face (the reference pins the first corner of face 0,
 /// which is component 0's choice here).
-fn resolve_pins(mesh: &TriMesh, handles: &[Handle]) -> Result<Vec<u32>, Error> {
+fn resolve_pins(mesh: &TriMesh, handles: &[Handle]) -> Result<Pins, Error> {
     let n = mesh.n_vertices();
     let mut pinned = Vec::with_capacity(handles.len() + 1);
     for (hi, h) in handles.iter().enumerate() {
@@ -444,14 +570,16 @@ fn resolve_pins(mesh: &TriMesh, handles: &[Handle]) -> Result<Vec<u32>, Error> {
             has_pin[c as usize] = true;
         }
     }
+    let mut free = Vec::new();
     for (fi, f) in mesh.faces().iter().enumerate() {
         let c = comps.face_component[fi] as usize;
         if !has_pin[c] {
             has_pin[c] = true;
             pinned.push(f[0]);
+            free.push((c as u32, f[0]));
         }
     }
     pinned.sort_unstable();
     pinned.dedup();
-    Ok(pinned)
+    Ok(Pins { pinned, free, components: comps })
 }
