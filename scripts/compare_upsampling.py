@@ -11,10 +11,14 @@ and the pipeline result, which share the full mesh's connectivity. This script t
 - cubeness of both: the area fraction of faces within 5 degrees of an axis-aligned normal.
 Targets at N = 20k: mean < 0.5 %, max < 3 %, flips < 0.1 %, cubeness within 5 % (relative).
 
-The stylization is defined only up to a translation (it pins one vertex per component, the
-first corner of the first face, and the coarse mesh's first face is another one), so the
-script also reports the Hausdorff distance after translating the pipeline's result onto the
-direct one's vertex centroid ("aligned"). The targets are checked on the raw distances.
+The stylization is defined only up to a translation per component. By default every run fixes
+each component's area-weighted mean (`--gauge centroid`, cubist_stylize::Gauge::Centroid); with
+`--gauge pinned` each pins the first corner of its mesh's first face (the reference's gauge),
+and the coarse mesh's first face is another one. The script also reports the Hausdorff
+distance after translating the pipeline's result onto the direct one's vertex centroid
+("aligned"). The targets are checked on the raw distances. The coarse run counts negative
+cotangent weights as zero as the pipeline's configs do (`--coarse-weights signed` to keep
+them); "cube coarse" is the stylized coarse mesh's own cubeness.
 
 Set-up (from the repository root):
     python3 -m venv .venv && .venv/bin/pip install -r scripts/requirements.txt
@@ -89,20 +93,22 @@ def main():
     ap.add_argument("--size", action="append", type=int, help="coarse face count (repeatable)")
     ap.add_argument("--transform", default="kept", choices=["kept", "refit"])
     ap.add_argument("--refine", type=int, default=0, help="refine_iterations")
+    ap.add_argument("--gauge", default="centroid", choices=["centroid", "pinned"])
+    ap.add_argument("--coarse-weights", default="nonnegative", choices=["nonnegative", "signed"])
     args = ap.parse_args()
     out = Path(args.out)
     rows = []
     for mesh in args.mesh or MESHES:
         for n in args.size or SIZES:
-            cmd = [args.example, str(Path(args.meshes_dir) / mesh), str(n), str(out), args.transform, str(args.refine)]
+            cmd = [args.example, str(Path(args.meshes_dir) / mesh), str(n), str(out), args.transform, str(args.refine),
+                   "--gauge", args.gauge, "--coarse-weights", args.coarse_weights]
             res = subprocess.run(cmd, capture_output=True, text=True)
             if res.returncode != 0:
                 print(f"{mesh} {n}: compare failed:\n{res.stderr}", file=sys.stderr)
                 continue
             info = json.loads(res.stdout.strip().splitlines()[-1])
             stem = Path(mesh).stem
-            piped = out / f"{stem}-{n}-{args.transform}-r{args.refine}.ply"
-            direct = out / f"{stem}-direct.ply"
+            piped, direct = Path(info["pipeline"]), Path(info["direct"])
             vp, fp = load(piped)
             vd, fd = load(direct)
             assert np.array_equal(fp, fd), "the pipeline keeps the full mesh's faces"
@@ -115,9 +121,10 @@ def main():
             rows.append(dict(mesh=stem, n=n, h_mean=h_mean, h_max=h_max, a_mean=a_mean, a_max=a_max,
                              flips=100 * flips(vp, vd, fp),
                              cube_p=cp, cube_d=cd, cube_rel=100 * abs(cp - cd) / max(cd, 1e-12),
+                             cube_c=info["cubeness_coarse"],
                              t_up=info["t_upsample"]))
     print(f"{'mesh':16} {'N':>6} {'H mean %':>9} {'H max %':>8} {'aligned':>8} {'al. max':>8} {'flips %':>8} "
-          f"{'cube pipe':>9} {'cube dir':>8} {'dcube %':>8} {'upsample s':>10}")
+          f"{'cube pipe':>9} {'cube dir':>8} {'dcube %':>8} {'cube coarse':>11} {'upsample s':>10}")
     failed = False
     for r in rows:
         ok = ""
@@ -128,7 +135,7 @@ def main():
             failed |= not all(checks)
         print(f"{r['mesh']:16} {r['n']:6} {r['h_mean']:9.3f} {r['h_max']:8.3f} {r['a_mean']:8.3f} {r['a_max']:8.3f} "
               f"{r['flips']:8.3f} "
-              f"{r['cube_p']:9.3f} {r['cube_d']:8.3f} {r['cube_rel']:8.1f} {r['t_up']:10.3f}{ok}")
+              f"{r['cube_p']:9.3f} {r['cube_d']:8.3f} {r['cube_rel']:8.1f} {r['cube_c']:11.3f} {r['t_up']:10.3f}{ok}")
     return 1 if failed else 0
 
 

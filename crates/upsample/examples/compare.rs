@@ -4,9 +4,18 @@
 //!
 //! ```text
 //! cargo run --release -p cubist-upsample --example compare -- MESH N OUT_DIR [kept|refit] [REFINE]
+//!     [--gauge centroid|pinned] [--coarse-weights nonnegative|signed]
 //! ```
-//! The direct stylization is cached in `OUT_DIR/<mesh>-direct.ply`; the pipeline result goes
-//! to `OUT_DIR/<mesh>-<N>-<transform>-r<REFINE>.ply`. One JSON line of metrics is printed.
+//! Every stylization (direct, coarse, refinement) runs with the reference's parameters and the
+//! `--gauge` (default `centroid`: the stylization is defined up to one translation per
+//! component, and the area-weighted mean is the gauge in which two runs on different meshes
+//! are comparable; `pinned` is the reference's). The coarse one counts negative cotangent
+//! weights as zero unless `--coarse-weights signed`, as the pipeline's configs do on decimated
+//! meshes (`nonnegative_weights`); the direct run and the refinement keep the full mesh's.
+//!
+//! The direct stylization is cached in `OUT_DIR/<mesh>-direct-<gauge>.ply`; the pipeline
+//! result goes to `OUT_DIR/<mesh>-<N>-<transform>-r<REFINE>-<gauge>-<weights>.ply`. One JSON
+//! line of metrics (with both paths) is printed.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -14,12 +23,28 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use cubist_mesh::math::{cross, dot, norm, sub};
 use cubist_mesh::{CleanParams, TriMesh, clean, geometry::Aabb};
+use cubist_stylize::Gauge;
 use cubist_upsample::{Params, TransformUpdate, upsample};
 
 fn main() -> Result<()> {
-    let args: Vec<String> = std::env::args().collect();
+    let mut args: Vec<String> = std::env::args().collect();
+    let (mut gauge, mut nonnegative) = (Gauge::Centroid, true);
+    while let Some(i) = args.iter().position(|a| a.starts_with("--")) {
+        let value = args.get(i + 1).cloned().unwrap_or_default();
+        match (args[i].as_str(), value.as_str()) {
+            ("--gauge", "centroid") => gauge = Gauge::Centroid,
+            ("--gauge", "pinned") => gauge = Gauge::PinnedVertex,
+            ("--coarse-weights", "nonnegative") => nonnegative = true,
+            ("--coarse-weights", "signed") => nonnegative = false,
+            (flag, value) => bail!("unknown option {flag} {value}"),
+        }
+        args.drain(i..(i + 2).min(args.len()));
+    }
     if args.len() < 4 {
-        bail!("usage: compare MESH N OUT_DIR [kept|refit] [REFINE_ITERATIONS]");
+        bail!(
+            "usage: compare MESH N OUT_DIR [kept|refit] [REFINE_ITERATIONS] [--gauge centroid|pinned] \
+             [--coarse-weights nonnegative|signed]"
+        );
     }
     let path = Path::new(&args[1]);
     let n_faces: usize = args[2].parse().context("N")?;
@@ -36,9 +61,12 @@ fn main() -> Result<()> {
     // Stylization rejects unreferenced vertices (the bunny has some): clean first.
     let read = cubist_io::read_mesh(path).with_context(|| format!("reading {}", path.display()))?;
     let full = clean(&read, &CleanParams::default()).mesh;
-    let stylize_params = cubist_stylize::Params::default();
+    let stylize_params = cubist_stylize::Params { gauge, ..cubist_stylize::Params::default() };
+    let coarse_params = cubist_stylize::Params { nonnegative_weights: nonnegative, ..stylize_params.clone() };
+    let gauge_name = if gauge == Gauge::Centroid { "centroid" } else { "pinned" };
+    let weights_name = if nonnegative { "nonnegative" } else { "signed" };
 
-    let direct_path = out_dir.join(format!("{stem}-direct.ply"));
+    let direct_path = out_dir.join(format!("{stem}-direct-{gauge_name}.ply"));
     let direct = match cubist_io::read_mesh(&direct_path) {
         Ok(m) if m.n_vertices() == full.n_vertices() && m.faces() == full.faces() => m,
         _ => {
@@ -59,8 +87,10 @@ fn main() -> Result<()> {
     let dec = cubist_decimate::decimate(&full, &cubist_decimate::Params::to_faces(n_faces), &mut |_, _| {})?;
     let t_dec = t0.elapsed().as_secs_f64();
     let t0 = Instant::now();
-    let coarse = cubist_stylize::stylize(&dec.coarse, &stylize_params).context("coarse stylization")?;
+    let coarse = cubist_stylize::stylize(&dec.coarse, &coarse_params).context("coarse stylization")?;
     let t_sty = t0.elapsed().as_secs_f64();
+    // What the coarse level itself holds, apart from the upsampler's error.
+    let coarse_cubeness = cubeness(&dec.coarse.with_positions(coarse.positions.clone())?);
     let params =
         Params { transform, refine_iterations: refine, refine_stylize: stylize_params, ..Params::default() };
     let t0 = Instant::now();
@@ -68,8 +98,9 @@ fn main() -> Result<()> {
     let t_up = t0.elapsed().as_secs_f64();
     assert_eq!(up.faces, full.faces());
     let piped = TriMesh::new(up.positions, up.faces)?;
-    let name = format!("{stem}-{n_faces}-{transform:?}-r{refine}").to_lowercase();
-    cubist_io::write_mesh(&out_dir.join(format!("{name}.ply")), &piped, &Default::default())?;
+    let name = format!("{stem}-{n_faces}-{transform:?}-r{refine}-{gauge_name}-{weights_name}").to_lowercase();
+    let piped_path = out_dir.join(format!("{name}.ply"));
+    cubist_io::write_mesh(&piped_path, &piped, &Default::default())?;
 
     let diag = Aabb::of(direct.positions()).map_or(1.0, |b| b.diagonal());
     let d: Vec<f64> =
@@ -89,12 +120,16 @@ fn main() -> Result<()> {
     println!(
         "{{\"mesh\":\"{stem}\",\"n\":{n_faces},\"transform\":\"{transform:?}\",\"refine\":{refine},\
          \"corr_mean\":{mean:.6},\"corr_max\":{max:.6},\"normal_gt30\":{flipped:.6},\
-         \"cubeness_pipeline\":{:.4},\"cubeness_direct\":{:.4},\"t_decimate\":{t_dec:.3},\
-         \"t_stylize_coarse\":{t_sty:.3},\"t_upsample\":{t_up:.3},\"regularized\":{},\"fits\":{}}}",
+         \"cubeness_pipeline\":{:.4},\"cubeness_direct\":{:.4},\"cubeness_coarse\":{coarse_cubeness:.4},\
+         \"coarse_iterations\":{},\"t_decimate\":{t_dec:.3},\"t_stylize_coarse\":{t_sty:.3},\
+         \"t_upsample\":{t_up:.3},\"regularized\":{},\"fits\":{},\"direct\":{:?},\"pipeline\":{:?}}}",
         cubeness(&piped),
         cubeness(&direct),
+        coarse.report.iterations,
         up.report.n_regularized,
         up.report.n_fits,
+        direct_path.display().to_string(),
+        piped_path.display().to_string(),
     );
     Ok(())
 }
