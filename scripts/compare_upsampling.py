@@ -18,7 +18,9 @@ and the coarse mesh's first face is another one. The script also reports the Hau
 distance after translating the pipeline's result onto the direct one's vertex centroid
 ("aligned"). The targets are checked on the raw distances. The coarse run counts negative
 cotangent weights as zero as the pipeline's configs do (`--coarse-weights signed` to keep
-them); "cube coarse" is the stylized coarse mesh's own cubeness.
+them); "cube coarse" is the stylized coarse mesh's own cubeness. `--direct-tol` and
+`--refine-tol` set the reldV tolerance at which the direct run and the refinement stop (default
+the reference's 1e-3; the refinement still runs at most `--refine` iterations).
 
 Set-up (from the repository root):
     python3 -m venv .venv && .venv/bin/pip install -r scripts/requirements.txt
@@ -95,6 +97,8 @@ def main():
     ap.add_argument("--refine", type=int, default=0, help="refine_iterations")
     ap.add_argument("--gauge", default="centroid", choices=["centroid", "pinned"])
     ap.add_argument("--coarse-weights", default="nonnegative", choices=["nonnegative", "signed"])
+    ap.add_argument("--direct-tol", type=float, help="reldv_tolerance of the direct run (default 1e-3)")
+    ap.add_argument("--refine-tol", type=float, help="reldv_tolerance of the refinement (default 1e-3)")
     args = ap.parse_args()
     out = Path(args.out)
     rows = []
@@ -102,6 +106,9 @@ def main():
         for n in args.size or SIZES:
             cmd = [args.example, str(Path(args.meshes_dir) / mesh), str(n), str(out), args.transform, str(args.refine),
                    "--gauge", args.gauge, "--coarse-weights", args.coarse_weights]
+            for flag, value in (("--direct-tol", args.direct_tol), ("--refine-tol", args.refine_tol)):
+                if value is not None:
+                    cmd += [flag, repr(value)]
             res = subprocess.run(cmd, capture_output=True, text=True)
             if res.returncode != 0:
                 print(f"{mesh} {n}: compare failed:\n{res.stderr}", file=sys.stderr)

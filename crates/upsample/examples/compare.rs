@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! cargo run --release -p cubist-upsample --example compare -- MESH N OUT_DIR [kept|refit] [REFINE]
-//!     [--gauge centroid|pinned] [--coarse-weights nonnegative|signed]
+//!     [--gauge centroid|pinned] [--coarse-weights nonnegative|signed] [--direct-tol T] [--refine-tol T]
 //! ```
 //! Every stylization (direct, coarse, refinement) runs with the reference's parameters and the
 //! `--gauge` (default `centroid`: the stylization is defined up to one translation per
@@ -12,6 +12,10 @@
 //! are comparable; `pinned` is the reference's). The coarse one counts negative cotangent
 //! weights as zero unless `--coarse-weights signed`, as the pipeline's configs do on decimated
 //! meshes (`nonnegative_weights`); the direct run and the refinement keep the full mesh's.
+//! `--direct-tol` stops the direct run at that `reldv_tolerance` instead of the reference's
+//! `1e-3` (with no cap on the iterations), `--refine-tol` the refinement: the bunny is still
+//! changing when `reldV` first falls below `1e-3`, so the two runs stop at different points of
+//! their way to the same solution.
 //!
 //! The direct stylization is cached in `OUT_DIR/<mesh>-direct-<gauge>.ply`; the pipeline
 //! result goes to `OUT_DIR/<mesh>-<N>-<transform>-r<REFINE>-<gauge>-<weights>.ply`. One JSON
@@ -29,6 +33,7 @@ use cubist_upsample::{Params, TransformUpdate, upsample};
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().collect();
     let (mut gauge, mut nonnegative) = (Gauge::Centroid, true);
+    let (mut direct_tol, mut refine_tol): (Option<f64>, Option<f64>) = (None, None);
     while let Some(i) = args.iter().position(|a| a.starts_with("--")) {
         let value = args.get(i + 1).cloned().unwrap_or_default();
         match (args[i].as_str(), value.as_str()) {
@@ -36,6 +41,8 @@ fn main() -> Result<()> {
             ("--gauge", "pinned") => gauge = Gauge::PinnedVertex,
             ("--coarse-weights", "nonnegative") => nonnegative = true,
             ("--coarse-weights", "signed") => nonnegative = false,
+            ("--direct-tol", t) => direct_tol = Some(t.parse().context("--direct-tol")?),
+            ("--refine-tol", t) => refine_tol = Some(t.parse().context("--refine-tol")?),
             (flag, value) => bail!("unknown option {flag} {value}"),
         }
         args.drain(i..(i + 2).min(args.len()));
@@ -43,7 +50,7 @@ fn main() -> Result<()> {
     if args.len() < 4 {
         bail!(
             "usage: compare MESH N OUT_DIR [kept|refit] [REFINE_ITERATIONS] [--gauge centroid|pinned] \
-             [--coarse-weights nonnegative|signed]"
+             [--coarse-weights nonnegative|signed] [--direct-tol T] [--refine-tol T]"
         );
     }
     let path = Path::new(&args[1]);
@@ -66,12 +73,21 @@ fn main() -> Result<()> {
     let gauge_name = if gauge == Gauge::Centroid { "centroid" } else { "pinned" };
     let weights_name = if nonnegative { "nonnegative" } else { "signed" };
 
-    let direct_path = out_dir.join(format!("{stem}-direct-{gauge_name}.ply"));
+    let direct_params = match direct_tol {
+        Some(t) => cubist_stylize::Params {
+            reldv_tolerance: t,
+            max_iterations: usize::MAX,
+            ..stylize_params.clone()
+        },
+        None => stylize_params.clone(),
+    };
+    let direct_tag = direct_tol.map_or(String::new(), |t| format!("-tol{t:e}"));
+    let direct_path = out_dir.join(format!("{stem}-direct-{gauge_name}{direct_tag}.ply"));
     let direct = match cubist_io::read_mesh(&direct_path) {
         Ok(m) if m.n_vertices() == full.n_vertices() && m.faces() == full.faces() => m,
         _ => {
             let t0 = Instant::now();
-            let s = cubist_stylize::stylize(&full, &stylize_params).context("direct stylization")?;
+            let s = cubist_stylize::stylize(&full, &direct_params).context("direct stylization")?;
             eprintln!(
                 "direct stylization: {} iterations, {:.1} s",
                 s.report.iterations,
@@ -91,14 +107,21 @@ fn main() -> Result<()> {
     let t_sty = t0.elapsed().as_secs_f64();
     // What the coarse level itself holds, apart from the upsampler's error.
     let coarse_cubeness = cubeness(&dec.coarse.with_positions(coarse.positions.clone())?);
-    let params =
-        Params { transform, refine_iterations: refine, refine_stylize: stylize_params, ..Params::default() };
+    let refine_stylize = cubist_stylize::Params {
+        reldv_tolerance: refine_tol.unwrap_or(stylize_params.reldv_tolerance),
+        ..stylize_params
+    };
+    let params = Params { transform, refine_iterations: refine, refine_stylize, ..Params::default() };
     let t0 = Instant::now();
     let up = upsample(&dec.history, &dec.coarse, &coarse.positions, &params, &mut |_, _| {})?;
     let t_up = t0.elapsed().as_secs_f64();
     assert_eq!(up.faces, full.faces());
     let piped = TriMesh::new(up.positions, up.faces)?;
-    let name = format!("{stem}-{n_faces}-{transform:?}-r{refine}-{gauge_name}-{weights_name}").to_lowercase();
+    let refine_tag = refine_tol.map_or(String::new(), |t| format!("-tol{t:e}"));
+    let name = format!(
+        "{stem}-{n_faces}-{transform:?}-r{refine}{refine_tag}-{gauge_name}-{weights_name}{direct_tag}"
+    )
+    .to_lowercase();
     let piped_path = out_dir.join(format!("{name}.ply"));
     cubist_io::write_mesh(&piped_path, &piped, &Default::default())?;
 
@@ -121,11 +144,12 @@ fn main() -> Result<()> {
         "{{\"mesh\":\"{stem}\",\"n\":{n_faces},\"transform\":\"{transform:?}\",\"refine\":{refine},\
          \"corr_mean\":{mean:.6},\"corr_max\":{max:.6},\"normal_gt30\":{flipped:.6},\
          \"cubeness_pipeline\":{:.4},\"cubeness_direct\":{:.4},\"cubeness_coarse\":{coarse_cubeness:.4},\
-         \"coarse_iterations\":{},\"t_decimate\":{t_dec:.3},\"t_stylize_coarse\":{t_sty:.3},\
+         \"coarse_iterations\":{},\"refine_iterations\":{},\"t_decimate\":{t_dec:.3},\"t_stylize_coarse\":{t_sty:.3},\
          \"t_upsample\":{t_up:.3},\"regularized\":{},\"fits\":{},\"direct\":{:?},\"pipeline\":{:?}}}",
         cubeness(&piped),
         cubeness(&direct),
         coarse.report.iterations,
+        up.report.refine_iterations,
         up.report.n_regularized,
         up.report.n_fits,
         direct_path.display().to_string(),
