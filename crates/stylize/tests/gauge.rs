@@ -90,6 +90,20 @@ fn the_centroid_gauge_only_translates_each_component() {
 }
 
 #[test]
+fn the_centroid_gauge_does_not_depend_on_the_thread_count() {
+    // Large enough for the local step's chunks and the solve's two halves to run in parallel.
+    let torus = scaled(&shapes::torus(96, 48, 1.0, 0.4), [1.0, 0.7, 0.9]);
+    let mesh =
+        torus.with_positions(torus.positions().iter().map(|p| [p[0] + 2.0, p[1], p[2]]).collect()).unwrap();
+    let params = Params { gauge: Gauge::Centroid, ..Params::default() };
+    let on = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| run(&mesh, &params))
+    };
+    assert!(on(1).positions == on(3).positions, "positions differ");
+}
+
+#[test]
 fn the_centroid_gauge_leaves_components_with_handles_alone() {
     let mesh = two_components();
     let n_sphere = shapes::icosphere(3).n_vertices();
