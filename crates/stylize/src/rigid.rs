@@ -11,16 +11,14 @@
 //! only half the iterations. Extrapolating the rotation on SO(3) instead takes kleinBottle
 //! from 432 iterations to 54 at the same energy.
 //!
-//! Only components with exactly one pinned vertex are turned, about that vertex, so that the
-//! iterate still satisfies the pins; a component with handles keeps its place. The driver's
-//! energy safeguard rejects the step like any other accelerated iterate.
-
-use cubist_mesh::{Components, TriMesh};
+//! Only the components without a handle are turned, each about the vertex pinned to fix its
+//! translation, so that the iterate still satisfies the pins. The driver's energy safeguard
+//! rejects the step like any other accelerated iterate.
 
 use crate::rotation::{self, Mat3};
 
 /// Marks a vertex whose component is not turned.
-const FIXED: u32 = u32::MAX;
+pub const FIXED: u32 = u32::MAX;
 
 /// The components that can turn, each about its one pinned vertex.
 #[derive(Debug, Clone)]
@@ -32,25 +30,9 @@ pub struct RigidParts {
 }
 
 impl RigidParts {
-    /// The parts of `mesh` given its pinned vertices (indices into `mesh`).
-    pub fn new(mesh: &TriMesh, pinned: &[u32]) -> Self {
-        let comps = Components::new(mesh);
-        let mut pins = vec![Vec::new(); comps.count];
-        for &p in pinned {
-            if let Some(c) = comps.vertex_component[p as usize] {
-                pins[c as usize].push(p);
-            }
-        }
-        let mut part_of_comp = vec![FIXED; comps.count];
-        let mut pivot = Vec::new();
-        for (c, ps) in pins.iter().enumerate() {
-            if let [p] = ps[..] {
-                part_of_comp[c] = pivot.len() as u32;
-                pivot.push(p);
-            }
-        }
-        let part =
-            comps.vertex_component.iter().map(|c| c.map_or(FIXED, |c| part_of_comp[c as usize])).collect();
+    /// The parts: `part[i]` is vertex `i`'s part or [`FIXED`], `pivot[g]` part `g`'s pinned
+    /// vertex.
+    pub fn new(part: Vec<u32>, pivot: Vec<u32>) -> Self {
         Self { part, pivot }
     }
 
@@ -102,21 +84,16 @@ mod tests {
         [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
     }
 
-    /// A part that turned rigidly by `Q` about its pivot turns by `Q` again; a component with
-    /// two pins stays where it is.
+    /// A part that turned rigidly by `Q` about its pivot turns by `Q` again; a vertex marked
+    /// [`FIXED`] stays where it is.
     #[test]
     fn repeats_the_last_rigid_rotation_about_the_pivot() {
-        let a = cubist_mesh::shapes::icosphere(1);
-        let b = cubist_mesh::shapes::icosphere(1);
-        let na = a.n_vertices() as u32;
-        let mut positions = a.positions().to_vec();
-        positions.extend(b.positions().iter().map(|p| [p[0] + 5.0, p[1], p[2]]));
-        let mut faces = a.faces().to_vec();
-        faces.extend(b.faces().iter().map(|f| f.map(|v| v + na)));
-        let mesh = TriMesh::new(positions, faces).unwrap();
+        let mesh = cubist_mesh::shapes::icosphere(1);
+        let n = mesh.n_vertices();
+        let moving = n - 5;
         let pivot = 3u32;
-        let parts = RigidParts::new(&mesh, &[pivot, na, na + 1]);
-        assert_eq!(parts.pivot, [pivot]);
+        let part: Vec<u32> = (0..n).map(|i| if i < moving { 0 } else { FIXED }).collect();
+        let parts = RigidParts::new(part, vec![pivot]);
         let q = rot_z(0.1);
         let c = mesh.positions()[pivot as usize];
         let turn = |p: [f64; 3], r: &Mat3| {
@@ -125,12 +102,12 @@ mod tests {
         };
         let from = mesh.positions().to_vec();
         let to: Vec<[f64; 3]> =
-            from.iter().enumerate().map(|(i, &p)| if (i as u32) < na { turn(p, &q) } else { p }).collect();
+            from.iter().enumerate().map(|(i, &p)| if i < moving { turn(p, &q) } else { p }).collect();
         let mut out = to.clone();
         assert!(parts.extrapolate(&from, &to, &mut out));
         let q2 = rot_z(0.2);
         for (i, (o, p)) in out.iter().zip(&from).enumerate() {
-            let expect = if (i as u32) < na { turn(*p, &q2) } else { *p };
+            let expect = if i < moving { turn(*p, &q2) } else { *p };
             for k in 0..3 {
                 assert!((o[k] - expect[k]).abs() < 1e-12, "vertex {i}: {o:?} vs {expect:?}");
             }
