@@ -3,21 +3,10 @@
 
 #![allow(clippy::unwrap_used)]
 
-use std::path::{Path, PathBuf};
+mod common;
 
-use cubist_mesh::{CleanParams, TriMesh, clean};
+use common::load_shared as load;
 use cubist_stylize::{Acceleration, Params, stylize};
-
-/// Reads and cleans a shared mesh, or `None` (with a note) when the directory is absent.
-fn load(name: &str) -> Option<TriMesh> {
-    let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/meshes")).join(name);
-    if !Path::new(&path).exists() {
-        eprintln!("skipping: {} not found", path.display());
-        return None;
-    }
-    let mesh = cubist_io::read_mesh(&path).expect("readable mesh");
-    Some(clean(&mesh, &CleanParams::default()).mesh)
-}
 
 fn check(name: &str) {
     let Some(mesh) = load(name) else { return };

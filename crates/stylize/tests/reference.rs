@@ -3,25 +3,10 @@
 
 #![allow(clippy::unwrap_used)]
 
-use std::path::{Path, PathBuf};
+mod common;
 
-use cubist_mesh::{CleanParams, TriMesh, clean};
+use common::load_shared as load;
 use cubist_stylize::{Params, stylize};
-
-fn mesh_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/meshes"))
-}
-
-/// Reads and cleans a shared mesh, or `None` (with a note) when the directory is absent.
-fn load(name: &str) -> Option<TriMesh> {
-    let path = mesh_dir().join(name);
-    if !Path::new(&path).exists() {
-        eprintln!("skipping: {} not found", path.display());
-        return None;
-    }
-    let mesh = cubist_io::read_mesh(&path).expect("readable mesh");
-    Some(clean(&mesh, &CleanParams::default()).mesh)
-}
 
 /// Iterations within 10% (the tolerance). With the reference's own ADMM start
 /// ([`cubist_stylize::AdmmStart::Reference`], the default) spot.obj takes 115 iterations

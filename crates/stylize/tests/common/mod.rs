@@ -3,9 +3,22 @@
 #![allow(dead_code, clippy::unwrap_used)]
 
 use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
 
-use cubist_mesh::TriMesh;
+use cubist_mesh::{CleanParams, TriMesh, clean};
 use cubist_stylize::{Params, Stylized, Stylizer};
+
+/// Reads and cleans a mesh of `shared/meshes`, or `None` (with a note) when the directory is
+/// absent (a fresh clone without the shared meshes).
+pub fn load_shared(name: &str) -> Option<TriMesh> {
+    let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/meshes")).join(name);
+    if !Path::new(&path).exists() {
+        eprintln!("skipping: {} not found", path.display());
+        return None;
+    }
+    let mesh = cubist_io::read_mesh(&path).expect("readable mesh");
+    Some(clean(&mesh, &CleanParams::default()).mesh)
+}
 
 /// Relative round-off allowed when the energy is compared between iterations.
 pub const ROUNDOFF: f64 = 1e-12;
