@@ -144,6 +144,15 @@ fn pinned_handles_stay_exactly_at_rest() {
     let out = s.run(None, &mut |_| ControlFlow::Continue(())).unwrap();
     assert_eq!(out.positions[7], mesh.positions()[7]);
     assert_eq!(out.positions[nearest], mesh.positions()[nearest]);
+    // The accelerated solver too: its rotation momentum only turns components without a
+    // handle, and the energy still never rises.
+    let accelerated = Params { acceleration: Acceleration::Anderson { m: 5 }, ..params.clone() };
+    let (e, out) = energies(&mesh, &accelerated);
+    for w in e.windows(2) {
+        assert!(w[1] <= w[0] + ROUNDOFF * w[0].abs(), "{} -> {}", w[0], w[1]);
+    }
+    assert_eq!(out.positions[7], mesh.positions()[7]);
+    assert_eq!(out.positions[nearest], mesh.positions()[nearest]);
     assert!(max_dist(&out.positions, mesh.positions()) > 1e-2, "the rest did deform");
     assert!(matches!(
         Stylizer::new(&mesh, &Params { handles: vec![Handle::Vertex(1 << 20)], ..Params::default() }),
@@ -248,6 +257,18 @@ fn pins_one_vertex_per_component() {
     let out = s.run(None, &mut |_| ControlFlow::Continue(())).unwrap();
     assert!(out.report.converged);
     assert!(out.positions.iter().flatten().all(|x| x.is_finite()));
+    // Accelerated, each component turns about its own pin: both pins stay at rest, the energy
+    // never rises, and the run ends within 0.5% of the plain energy.
+    let accelerated = Params { acceleration: Acceleration::Anderson { m: 5 }, ..Params::default() };
+    let (e, acc) = energies(&two, &accelerated);
+    for w in e.windows(2) {
+        assert!(w[1] <= w[0] + ROUNDOFF * w[0].abs(), "{} -> {}", w[0], w[1]);
+    }
+    for pin in [fa[0][0], fa[0][0] + off] {
+        assert_eq!(acc.positions[pin as usize], two.positions()[pin as usize]);
+    }
+    assert!(acc.report.converged);
+    assert!((acc.report.energy - out.report.energy).abs() <= 5e-3 * out.report.energy.abs());
 }
 
 #[test]
