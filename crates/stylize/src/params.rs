@@ -371,7 +371,7 @@ pub enum Acceleration {
     /// After Anderson's step, each connected component without a handle is also
     /// turned once more by the rigid rotation its last plain step made (rotation momentum,
     /// see `rigid.rs`): the other slow mode is a whole component slowly turning towards the
-    /// axes, which a linear extrapolation cannot follow (kleinBottle.obj: 203 iterations
+    /// axes, which a linear extrapolation cannot follow (kleinBottle.obj: 212 iterations
     /// without it, 54 with it, against 432 plain).
     Anderson {
         /// History length, `1..=20`; 5 is typical.
