@@ -12,12 +12,14 @@
 //! Choosing the halves: peel the tree from the root, moving a subtree's root to `S` while that
 //! subtree holds more than half of what is left (the top of an AMD tree is a chain: the last
 //! separators); then deal the remaining subtrees out to `A` and `B`, biggest first, each to the
-//! smaller half. On bumpy.obj the halves have 10,887 and 8,612 columns and `S` 470. (A plane-cut nested dissection was tried first: it made the factor
-//! 18% denser on bumpy.obj and the solve slower overall. Balancing the halves by factor
-//! entries instead of columns was tried too: it shortened the critical path `max(A, B) + S`
-//! by 10% on igea.ply and bumpy.obj, but the global step did not get measurably faster,
-//! alternated (32.7 against 32.9 ms on igea), since the two threads share one memory
-//! bandwidth, and counting the entries cost 9% more precomputation.)
+//! smaller half. On bumpy.obj the halves have 10,887 and 8,612 columns and `S` 470.
+//!
+//! Tried and dropped: a plane-cut nested dissection made the factor 18% denser on bumpy.obj
+//! and the solve slower overall. Balancing the halves by factor entries instead of columns
+//! shortened the critical path `max(A, B) + S` by 10% on igea.ply and bumpy.obj, but the
+//! global step did not get measurably faster, alternated (32.7 against 32.9 ms on igea),
+//! since the two threads share one memory bandwidth, and counting the entries cost 9% more
+//! precomputation.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;

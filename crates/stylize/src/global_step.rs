@@ -35,9 +35,10 @@
 //! same arithmetic order. The extra short loops per column cost more than the index traffic
 //! saves: the global step was 7-15% slower on bumpy.obj, one thread, run alternately. Also
 //! dropped: running `S` (1.07M of igea.ply's 7.2M entries with the halves balanced by
-//! entries, see [`crate::dissection`]) on two threads in blocks of 128 columns (rows below each block split between the threads
-//! forward, columns split backward): igea's global step was 33.5-35.0 ms against 34.0-34.3
-//! ms, alternated; the two threads already share one memory bandwidth in the halves.
+//! entries, see [`crate::dissection`]) on two threads in blocks of 128 columns (rows below
+//! each block split between the threads forward, columns split backward): igea's global step
+//! was 33.5-35.0 ms against 34.0-34.3 ms, alternated; the two threads already share one
+//! memory bandwidth in the halves.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;

@@ -15,64 +15,55 @@
 //! translation, so that the iterate still satisfies the pins. The driver's energy safeguard
 //! rejects the step like any other accelerated iterate.
 
+use cubist_mesh::math::{add, sub};
+
 use crate::rotation::{self, Mat3};
 
 /// Marks a vertex whose component is not turned.
 pub const FIXED: u32 = u32::MAX;
 
-/// The components that can turn, each about its one pinned vertex.
-#[derive(Debug, Clone)]
-pub struct RigidParts {
-    /// Part of each vertex, or [`FIXED`].
-    part: Vec<u32>,
-    /// The pinned vertex of each part.
-    pivot: Vec<u32>,
-}
-
-impl RigidParts {
-    /// The parts: `part[i]` is vertex `i`'s part or [`FIXED`], `pivot[g]` part `g`'s pinned
-    /// vertex.
-    pub fn new(part: Vec<u32>, pivot: Vec<u32>) -> Self {
-        Self { part, pivot }
+/// Turns each part of `out` about its pivot by the rotation that best maps the part's `from`
+/// positions onto its `to` positions (least squares about the pivot, where both agree).
+/// `part[i]` is vertex `i`'s part or [`FIXED`]; `pivots` yields each part's pinned vertex.
+/// Returns whether any part turned. Sums run in vertex order: deterministic.
+pub fn turn_like_last_step(
+    part: &[u32],
+    pivots: impl Iterator<Item = u32>,
+    from: &[[f64; 3]],
+    to: &[[f64; 3]],
+    out: &mut [[f64; 3]],
+) -> bool {
+    let centre: Vec<[f64; 3]> = pivots.map(|p| to[p as usize]).collect();
+    if centre.is_empty() {
+        return false;
     }
-
-    /// Turns each part of `out` about its pivot by the rotation that best maps the part's
-    /// `from` positions onto its `to` positions (least squares about the pivot, where both
-    /// agree). Returns whether any part turned. Sums run in vertex order: deterministic.
-    pub fn extrapolate(&self, from: &[[f64; 3]], to: &[[f64; 3]], out: &mut [[f64; 3]]) -> bool {
-        if self.pivot.is_empty() {
-            return false;
+    let mut cross: Vec<Mat3> = vec![[[0.0; 3]; 3]; centre.len()];
+    for ((&g, &a), &b) in part.iter().zip(from).zip(to) {
+        if g == FIXED {
+            continue;
         }
-        let centre: Vec<[f64; 3]> = self.pivot.iter().map(|&p| to[p as usize]).collect();
-        let mut cross: Vec<Mat3> = vec![[[0.0; 3]; 3]; self.pivot.len()];
-        for ((&g, a), b) in self.part.iter().zip(from).zip(to) {
-            if g == FIXED {
-                continue;
-            }
-            let c = centre[g as usize];
-            let (a, b) = ([a[0] - c[0], a[1] - c[1], a[2] - c[2]], [b[0] - c[0], b[1] - c[1], b[2] - c[2]]);
-            // tr(Q S) with S = sum a b^T is sum b . (Q a).
-            let s = &mut cross[g as usize];
-            for (k, row) in s.iter_mut().enumerate() {
-                for (l, x) in row.iter_mut().enumerate() {
-                    *x += a[k] * b[l];
-                }
+        let c = centre[g as usize];
+        let (a, b) = (sub(a, c), sub(b, c));
+        // tr(Q S) with S = sum a b^T is sum b . (Q a).
+        let s = &mut cross[g as usize];
+        for (k, row) in s.iter_mut().enumerate() {
+            for (l, x) in row.iter_mut().enumerate() {
+                *x += a[k] * b[l];
             }
         }
-        let turns: Vec<Mat3> = cross.iter().map(rotation::fit_rotation).collect();
-        if turns.iter().all(|q| *q == rotation::IDENTITY) {
-            return false;
-        }
-        for (&g, x) in self.part.iter().zip(out.iter_mut()) {
-            if g == FIXED {
-                continue;
-            }
-            let c = centre[g as usize];
-            let d = rotation::mul_vec(&turns[g as usize], [x[0] - c[0], x[1] - c[1], x[2] - c[2]]);
-            *x = [d[0] + c[0], d[1] + c[1], d[2] + c[2]];
-        }
-        true
     }
+    let turns: Vec<Mat3> = cross.iter().map(rotation::fit_rotation).collect();
+    if turns.iter().all(|q| *q == rotation::IDENTITY) {
+        return false;
+    }
+    for (&g, x) in part.iter().zip(out.iter_mut()) {
+        if g == FIXED {
+            continue;
+        }
+        let c = centre[g as usize];
+        *x = add(rotation::mul_vec(&turns[g as usize], sub(*x, c)), c);
+    }
+    true
 }
 
 #[cfg(test)]
@@ -93,18 +84,14 @@ mod tests {
         let moving = n - 5;
         let pivot = 3u32;
         let part: Vec<u32> = (0..n).map(|i| if i < moving { 0 } else { FIXED }).collect();
-        let parts = RigidParts::new(part, vec![pivot]);
         let q = rot_z(0.1);
         let c = mesh.positions()[pivot as usize];
-        let turn = |p: [f64; 3], r: &Mat3| {
-            let d = rotation::mul_vec(r, [p[0] - c[0], p[1] - c[1], p[2] - c[2]]);
-            [d[0] + c[0], d[1] + c[1], d[2] + c[2]]
-        };
+        let turn = |p: [f64; 3], r: &Mat3| add(rotation::mul_vec(r, sub(p, c)), c);
         let from = mesh.positions().to_vec();
         let to: Vec<[f64; 3]> =
             from.iter().enumerate().map(|(i, &p)| if i < moving { turn(p, &q) } else { p }).collect();
         let mut out = to.clone();
-        assert!(parts.extrapolate(&from, &to, &mut out));
+        assert!(turn_like_last_step(&part, [pivot].into_iter(), &from, &to, &mut out));
         let q2 = rot_z(0.2);
         for (i, (o, p)) in out.iter().zip(&from).enumerate() {
             let expect = if i < moving { turn(*p, &q2) } else { *p };

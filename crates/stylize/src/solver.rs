@@ -4,7 +4,7 @@
 use std::ops::ControlFlow;
 use std::time::Instant;
 
-use cubist_mesh::math::sub;
+use cubist_mesh::math::{add, scale, sub};
 use cubist_mesh::{Components, Normalization, TriMesh, geometry};
 
 use crate::anderson::Anderson;
@@ -14,7 +14,7 @@ use crate::local_step::{Admm, LocalProblem, initial_states, local_step};
 use crate::params::{ANDERSON_TIGHTENING, Acceleration, AdmmStart, Gauge, Handle, Params};
 use crate::regions;
 use crate::report::{IterationInfo, Report, Timings};
-use crate::rigid::RigidParts;
+use crate::rigid;
 use crate::stencil::Stencil;
 use crate::target::{AnyTarget, Target};
 use crate::{Error, Stylized};
@@ -24,9 +24,9 @@ use crate::{Error, Stylized};
 /// two round-off quantities (with `lambda = 0` the deformation itself is zero).
 const ROUNDOFF_FLOOR: f64 = 1e-12;
 
-/// Marks, in [`Stylizer`]'s `free_of`, a vertex of a component that has a handle (the same
-/// marker as [`RigidParts`]' for a vertex that does not turn).
-const HELD: u32 = crate::rigid::FIXED;
+/// Marks, in [`Stylizer`]'s `free_of`, a vertex of a component that has a handle (the
+/// rotation momentum's marker for a vertex that does not turn, so `free_of` serves it as is).
+const HELD: u32 = rigid::FIXED;
 
 /// A connected component without a handle: one of its vertices is pinned only to fix its
 /// translation (see [`Gauge`]).
@@ -70,8 +70,6 @@ pub struct Stylizer {
     max_iterations: usize,
     reldv_tolerance: f64,
     acceleration: Acceleration,
-    /// With acceleration: the components that the rotation momentum may turn.
-    rigid: Option<RigidParts>,
     admm_start: AdmmStart,
     precompute_seconds: f64,
 }
@@ -153,12 +151,6 @@ impl Stylizer {
         let mut pinned_internal: Vec<u32> = pinned.iter().map(|&p| internal_of[p as usize]).collect();
         pinned_internal.sort_unstable();
         let global = GlobalSolver::new(&stencil, rest_mesh.positions(), &pinned_internal)?;
-        let rigid = match params.acceleration {
-            Acceleration::None => None,
-            Acceleration::Anderson { .. } => {
-                Some(RigidParts::new(free_of.clone(), free.iter().map(|c| c.pin).collect()))
-            }
-        };
 
         let tightening = match params.acceleration {
             Acceleration::None => 1.0,
@@ -198,7 +190,6 @@ impl Stylizer {
             max_iterations: params.max_iterations,
             reldv_tolerance: params.reldv_tolerance,
             acceleration: params.acceleration,
-            rigid,
             admm_start: params.admm_start,
             precompute_seconds,
         })
@@ -403,9 +394,9 @@ impl Stylizer {
                 plain.copy_from_slice(&u);
                 // u_prev = x_k, u = G(x_k).
                 accelerated = acc.extrapolate(&u_prev, &plain, &mut u);
-                if let Some(rigid) = &self.rigid {
-                    accelerated |= rigid.extrapolate(&u_prev, &plain, &mut u);
-                }
+                // Rotation momentum (see `rigid`): the free components turn about their pins.
+                let pins = self.free.iter().map(|c| c.pin);
+                accelerated |= rigid::turn_like_last_step(&self.free_of, pins, &u_prev, &plain, &mut u);
                 timings.global += t.elapsed().as_secs_f64();
             }
         }
@@ -434,8 +425,7 @@ impl Stylizer {
     fn translate_free(&self, u: &mut [[f64; 3]], offsets: &[[f64; 3]]) {
         for (q, &c) in u.iter_mut().zip(&self.free_of) {
             if c != HELD {
-                let t = offsets[c as usize];
-                *q = [q[0] + t[0], q[1] + t[1], q[2] + t[2]];
+                *q = add(*q, offsets[c as usize]);
             }
         }
     }
@@ -446,10 +436,7 @@ impl Stylizer {
         let mut sums = vec![[0.0; 3]; self.free.len()];
         for ((q, &c), &a) in u.iter().zip(&self.free_of).zip(&self.areas) {
             if c != HELD {
-                let s = &mut sums[c as usize];
-                for k in 0..3 {
-                    s[k] += a * q[k];
-                }
+                sums[c as usize] = add(sums[c as usize], scale(*q, a));
             }
         }
         sums.iter().zip(&self.free).map(|(s, c)| s.map(|x| x / c.area)).collect()
@@ -483,9 +470,7 @@ fn free_components(
         if c != HELD {
             let f = &mut free[c as usize];
             f.area += a;
-            for k in 0..3 {
-                f.rest_mean[k] += a * p[k];
-            }
+            f.rest_mean = add(f.rest_mean, scale(*p, a));
         }
     }
     for f in &mut free {
