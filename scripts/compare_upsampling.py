@@ -21,6 +21,8 @@ cotangent weights as zero as the pipeline's configs do (`--coarse-weights signed
 them); "cube coarse" is the stylized coarse mesh's own cubeness. `--direct-tol` and
 `--refine-tol` set the reldV tolerance at which the direct run and the refinement stop (default
 the reference's 1e-3; the refinement still runs at most `--refine` iterations).
+`--acceleration anderson` runs all three stylizations with Anderson acceleration, as the
+pipeline does by default (the example's default, `none`, is the reference's iteration).
 
 Set-up (from the repository root):
     python3 -m venv .venv && .venv/bin/pip install -r scripts/requirements.txt
@@ -99,13 +101,15 @@ def main():
     ap.add_argument("--coarse-weights", default="nonnegative", choices=["nonnegative", "signed"])
     ap.add_argument("--direct-tol", type=float, help="reldv_tolerance of the direct run (default 1e-3)")
     ap.add_argument("--refine-tol", type=float, help="reldv_tolerance of the refinement (default 1e-3)")
+    ap.add_argument("--acceleration", default="none", choices=["none", "anderson"])
     args = ap.parse_args()
     out = Path(args.out)
     rows = []
     for mesh in args.mesh or MESHES:
         for n in args.size or SIZES:
             cmd = [args.example, str(Path(args.meshes_dir) / mesh), str(n), str(out), args.transform, str(args.refine),
-                   "--gauge", args.gauge, "--coarse-weights", args.coarse_weights]
+                   "--gauge", args.gauge, "--coarse-weights", args.coarse_weights,
+                   "--acceleration", args.acceleration]
             for flag, value in (("--direct-tol", args.direct_tol), ("--refine-tol", args.refine_tol)):
                 if value is not None:
                     cmd += [flag, repr(value)]

@@ -110,12 +110,12 @@ impl Config {
         // wrong type is reported at its line.
         let spec: Spec =
             toml::from_str(text).map_err(|e| config_error(vec![parse_problem(&name, text, &e)]))?;
+        let mut table: toml::Table =
+            toml::from_str(text).map_err(|e| config_error(vec![parse_problem(&name, text, &e)]))?;
         let mut problems = Vec::new();
-        let spec = if overrides.is_empty() {
+        let mut spec = if overrides.is_empty() {
             spec
         } else {
-            let mut table: toml::Table =
-                toml::from_str(text).map_err(|e| config_error(vec![parse_problem(&name, text, &e)]))?;
             let mut last_good = spec;
             for text in overrides {
                 let o = match Override::parse(text) {
@@ -145,6 +145,7 @@ impl Config {
             }
             last_good
         };
+        apply_pipeline_defaults(&mut spec, &table);
         let base_dir = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
@@ -197,6 +198,21 @@ impl Config {
         let mut p = self.override_problems.clone();
         p.extend(crate::validate::static_problems(self));
         p
+    }
+}
+
+/// Sets the fields whose pipeline default differs from the stage crate's own default, where
+/// the config (with its overrides, `table`) leaves them out. The stage crates default to the
+/// reference's behaviour; the pipeline defaults to what serves a scan best.
+fn apply_pipeline_defaults(spec: &mut Spec, table: &toml::Table) {
+    let given = |section: &str, key: &str| {
+        table.get(section).and_then(toml::Value::as_table).is_some_and(|t| t.contains_key(key))
+    };
+    if !given("stylize", "acceleration") {
+        spec.stylize.acceleration = crate::spec::DEFAULT_ACCELERATION;
+    }
+    if !given("stylize", "nonnegative_weights") {
+        spec.stylize.nonnegative_weights = crate::spec::DEFAULT_NONNEGATIVE_WEIGHTS;
     }
 }
 
@@ -299,6 +315,28 @@ mod tests {
         assert!(p[0].at.contains("stylize.lambda=abc") && p[0].message.contains("invalid type"), "{p:?}");
         assert!(p[1].message.contains("unknown field `lamda`"), "{p:?}");
         assert!(p[2].message.contains("KEY=VALUE"), "{p:?}");
+    }
+
+    #[test]
+    fn pipeline_defaults_apply_unless_given() {
+        use cubist_stylize::Acceleration;
+        let c = load(MINIMAL, &[]).unwrap();
+        assert_eq!(c.spec.stylize.acceleration, crate::spec::DEFAULT_ACCELERATION);
+        assert!(c.spec.stylize.nonnegative_weights);
+        assert!(!cubist_stylize::Params::default().nonnegative_weights);
+        let signed = format!("{MINIMAL}nonnegative_weights = false\n");
+        assert!(!load(&signed, &[]).unwrap().spec.stylize.nonnegative_weights);
+        assert_ne!(crate::spec::DEFAULT_ACCELERATION, Acceleration::default());
+        let plain = format!("{MINIMAL}acceleration = \"none\"\n");
+        assert_eq!(load(&plain, &[]).unwrap().spec.stylize.acceleration, Acceleration::None);
+        let c = load(MINIMAL, &["stylize.acceleration=none"]).unwrap();
+        assert_eq!(c.spec.stylize.acceleration, Acceleration::None);
+        let c = load(&plain, &["stylize.acceleration={ anderson = { m = 3 } }"]).unwrap();
+        assert_eq!(c.spec.stylize.acceleration, Acceleration::Anderson { m: 3 });
+        // A failing override leaves the config's own value in force.
+        let c = load(&plain, &["stylize.acceleration=fast"]).unwrap();
+        assert_eq!(c.spec.stylize.acceleration, Acceleration::None);
+        assert_eq!(c.override_problems.len(), 1);
     }
 
     #[test]

@@ -29,7 +29,11 @@ pub struct Spec {
     #[serde(default)]
     pub decimate: cubist_decimate::Params,
     /// Cubic stylization of the coarse mesh: the parameters of `cubist_stylize`, as its own
-    /// [`cubist_stylize::Params`] (`lambda`, tolerances, axis weights, regions, handles...).
+    /// [`cubist_stylize::Params`] (`lambda`, tolerances, axis weights, regions, handles...),
+    /// except that `acceleration` and `nonnegative_weights` default to
+    /// [`DEFAULT_ACCELERATION`] and [`DEFAULT_NONNEGATIVE_WEIGHTS`] when the config leaves them
+    /// out ([`crate::Config`] applies them; a `Spec` deserialised directly keeps the crate's
+    /// defaults, the reference's).
     #[serde(default)]
     pub stylize: cubist_stylize::Params,
     /// Upsampling of the stylized coarse mesh back to the full scan.
@@ -44,6 +48,25 @@ pub struct Spec {
 /// `target_ratio`, `max_error_rel`: 20,000 faces is where cubic stylization of a scan stays
 /// interactive (the numbers in issue 6) while keeping the shape's large features.
 pub const DEFAULT_TARGET_FACES: usize = 20_000;
+
+/// The pipeline's `stylize.acceleration` when the config sets none: Anderson acceleration
+/// with `m = 5`, where `cubist_stylize` and `cubist stylize` default to the reference's plain
+/// iteration. On the coarse meshes the pipeline stylizes it takes 1.7-14.5x fewer outer
+/// iterations and ends within 0.08% of the plain run's energy, lower in 22 of 25 cases (every
+/// shared mesh decimated to 2k, 5k and 20k faces, `scripts/accelerated_coarse.sh`); on
+/// igea-loop-1m.ply at 20k faces 96 against 796 iterations, which takes the cold run of
+/// `configs/igea-1m.toml` from about 4.8 s to 3.7 s. `acceleration = "none"` gives the
+/// reference's iteration.
+pub const DEFAULT_ACCELERATION: cubist_stylize::Acceleration =
+    cubist_stylize::Acceleration::Anderson { m: 5 };
+
+/// The pipeline's `stylize.nonnegative_weights` when the config sets none: `true`, where
+/// `cubist_stylize` defaults to the reference's signed cotangent weights. Decimated meshes
+/// have obtuse triangles (8% of bumpy's edges at 20k faces, 11% of the bunny's) whose
+/// negative weights make the ARAP energy unbounded below: the bunny at 2k faces reached a
+/// negative energy and grew a spike; clamped, bumpy's coarse energy is 0.497 against the
+/// direct run's 0.493.
+pub const DEFAULT_NONNEGATIVE_WEIGHTS: bool = true;
 
 /// `[input]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -5,6 +5,7 @@
 //! ```text
 //! cargo run --release -p cubist-upsample --example compare -- MESH N OUT_DIR [kept|refit] [REFINE]
 //!     [--gauge centroid|pinned] [--coarse-weights nonnegative|signed] [--direct-tol T] [--refine-tol T]
+//!     [--acceleration none|anderson]
 //! ```
 //! Every stylization (direct, coarse, refinement) runs with the reference's parameters and the
 //! `--gauge` (default `centroid`: the stylization is defined up to one translation per
@@ -15,7 +16,8 @@
 //! `--direct-tol` stops the direct run at that `reldv_tolerance` instead of the reference's
 //! `1e-3` (with no cap on the iterations), `--refine-tol` the refinement: the bunny is still
 //! changing when `reldV` first falls below `1e-3`, so the two runs stop at different points of
-//! their way to the same solution.
+//! their way to the same solution. `--acceleration anderson` runs all three with Anderson
+//! acceleration (`m = 5`) instead of the plain iteration.
 //!
 //! The direct stylization is cached in `OUT_DIR/<mesh>-direct-<gauge>.ply`; the pipeline
 //! result goes to `OUT_DIR/<mesh>-<N>-<transform>-r<REFINE>-<gauge>-<weights>.ply`. One JSON
@@ -27,13 +29,14 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use cubist_mesh::math::{cross, dot, norm, sub};
 use cubist_mesh::{CleanParams, TriMesh, clean, geometry::Aabb};
-use cubist_stylize::Gauge;
+use cubist_stylize::{Acceleration, Gauge};
 use cubist_upsample::{Params, TransformUpdate, upsample};
 
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().collect();
     let (mut gauge, mut nonnegative) = (Gauge::Centroid, true);
     let (mut direct_tol, mut refine_tol): (Option<f64>, Option<f64>) = (None, None);
+    let mut acceleration = Acceleration::None;
     while let Some(i) = args.iter().position(|a| a.starts_with("--")) {
         let value = args.get(i + 1).cloned().unwrap_or_default();
         match (args[i].as_str(), value.as_str()) {
@@ -43,6 +46,8 @@ fn main() -> Result<()> {
             ("--coarse-weights", "signed") => nonnegative = false,
             ("--direct-tol", t) => direct_tol = Some(t.parse().context("--direct-tol")?),
             ("--refine-tol", t) => refine_tol = Some(t.parse().context("--refine-tol")?),
+            ("--acceleration", "none") => acceleration = Acceleration::None,
+            ("--acceleration", "anderson") => acceleration = Acceleration::Anderson { m: 5 },
             (flag, value) => bail!("unknown option {flag} {value}"),
         }
         args.drain(i..(i + 2).min(args.len()));
@@ -50,7 +55,8 @@ fn main() -> Result<()> {
     if args.len() < 4 {
         bail!(
             "usage: compare MESH N OUT_DIR [kept|refit] [REFINE_ITERATIONS] [--gauge centroid|pinned] \
-             [--coarse-weights nonnegative|signed] [--direct-tol T] [--refine-tol T]"
+             [--coarse-weights nonnegative|signed] [--direct-tol T] [--refine-tol T] \
+             [--acceleration none|anderson]"
         );
     }
     let path = Path::new(&args[1]);
@@ -68,7 +74,7 @@ fn main() -> Result<()> {
     // Stylization rejects unreferenced vertices (the bunny has some): clean first.
     let read = cubist_io::read_mesh(path).with_context(|| format!("reading {}", path.display()))?;
     let full = clean(&read, &CleanParams::default()).mesh;
-    let stylize_params = cubist_stylize::Params { gauge, ..cubist_stylize::Params::default() };
+    let stylize_params = cubist_stylize::Params { gauge, acceleration, ..cubist_stylize::Params::default() };
     let coarse_params = cubist_stylize::Params { nonnegative_weights: nonnegative, ..stylize_params.clone() };
     let gauge_name = if gauge == Gauge::Centroid { "centroid" } else { "pinned" };
     let weights_name = if nonnegative { "nonnegative" } else { "signed" };
@@ -81,7 +87,8 @@ fn main() -> Result<()> {
         },
         None => stylize_params.clone(),
     };
-    let direct_tag = direct_tol.map_or(String::new(), |t| format!("-tol{t:e}"));
+    let accel_tag = if acceleration == Acceleration::None { "" } else { "-anderson" };
+    let direct_tag = direct_tol.map_or(String::new(), |t| format!("-tol{t:e}")) + accel_tag;
     let direct_path = out_dir.join(format!("{stem}-direct-{gauge_name}{direct_tag}.ply"));
     let direct = match cubist_io::read_mesh(&direct_path) {
         Ok(m) if m.n_vertices() == full.n_vertices() && m.faces() == full.faces() => m,
