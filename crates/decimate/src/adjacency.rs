@@ -6,13 +6,17 @@
 //! the old space is abandoned. Each collapse appends at most the size of the two fans, so the
 //! pool grows by a bounded factor over a whole decimation (about 2x on a scan) and never moves
 //! an entry twice per collapse.
+//!
+//! Each slot also holds its vertex's version stamp (see [`Adjacency::version`]).
 
-/// The slot of one vertex in the pool.
+/// The slot of one vertex in the pool, and the vertex's version stamp.
 #[derive(Debug, Clone, Copy, Default)]
 struct Slot {
     start: u32,
     len: u32,
     cap: u32,
+    /// Bumped whenever the vertex changes; see [`Adjacency::version`].
+    version: u32,
 }
 
 /// Growable vertex -> face lists in one flat pool.
@@ -62,6 +66,23 @@ impl Adjacency {
         &self.pool[s.start as usize..(s.start + s.len) as usize]
     }
 
+    /// `vi`'s version stamp: the number of collapses that changed it. It is kept here, next
+    /// to the list's slot, because the queue's staleness test reads the stamps of every
+    /// candidate before it is popped: that read then also brings the slot in, and the first
+    /// of the dependent loads a collapse starts with (slot, list, faces, their corners) is
+    /// already in cache. As a separate array the slots were one more memory round trip per
+    /// collapse.
+    #[inline]
+    pub fn version(&self, vi: usize) -> u32 {
+        self.slots[vi].version
+    }
+
+    /// Marks `vi` as changed.
+    #[inline]
+    pub fn bump_version(&mut self, vi: usize) {
+        self.slots[vi].version = self.slots[vi].version.wrapping_add(1);
+    }
+
     /// Number of faces around `vi`.
     #[inline]
     pub fn degree(&self, vi: usize) -> usize {
@@ -78,46 +99,35 @@ impl Adjacency {
         }
     }
 
-    /// Gives `kept` the faces of both lists except those `gone` names (`kept`'s first, then
-    /// `removed`'s) and empties `removed`'s list.
-    pub fn merge(&mut self, kept: usize, removed: usize, gone: impl Fn(u32) -> bool) {
+    /// Gives `kept` the faces of both lists except `gone` (`kept`'s first, then `removed`'s)
+    /// and empties `removed`'s list. Every face of `gone` must be in both lists (the faces on
+    /// the collapsed edge are), so the merged length is known without a counting pass.
+    pub fn merge(&mut self, kept: usize, removed: usize, gone: &[u32]) {
         let (sk, sr) = (self.slots[kept], self.slots[removed]);
         let (k0, k1) = (sk.start as usize, (sk.start + sk.len) as usize);
         let (r0, r1) = (sr.start as usize, (sr.start + sr.len) as usize);
-        let n_keep = self.pool[k0..k1].iter().filter(|&&f| !gone(f)).count();
-        let n_new = self.pool[r0..r1].iter().filter(|&&f| !gone(f)).count();
-        let total = n_keep + n_new;
-        if total <= sk.cap as usize {
-            let mut w = k0;
-            for i in k0..k1 {
-                let f = self.pool[i];
-                if !gone(f) {
-                    self.pool[w] = f;
-                    w += 1;
-                }
-            }
-            for i in r0..r1 {
-                let f = self.pool[i];
-                if !gone(f) {
-                    self.pool[w] = f;
-                    w += 1;
-                }
-            }
-            self.slots[kept].len = total as u32;
+        let total = (sk.len + sr.len) as usize - 2 * gone.len();
+        let (w0, cap) = if total <= sk.cap as usize {
+            // In place: the writes trail the reads through `kept`'s list, then fill its spare
+            // room; `removed`'s list lies in its own slot.
+            (k0, sk.cap as usize)
         } else {
             let start = self.pool.len();
             // Room for the fan to grow by a few faces before it has to move again.
             let cap = total + 4;
-            self.pool.reserve(cap);
-            for i in (k0..k1).chain(r0..r1) {
-                let f = self.pool[i];
-                if !gone(f) {
-                    self.pool.push(f);
-                }
-            }
             self.pool.resize(start + cap, u32::MAX);
-            self.slots[kept] = Slot { start: start as u32, len: total as u32, cap: cap as u32 };
+            (start, cap)
+        };
+        let mut w = w0;
+        for i in (k0..k1).chain(r0..r1) {
+            let f = self.pool[i];
+            if !gone.contains(&f) {
+                self.pool[w] = f;
+                w += 1;
+            }
         }
+        debug_assert_eq!(w - w0, total, "every face of `gone` is in both lists");
+        self.slots[kept] = Slot { start: w0 as u32, len: total as u32, cap: cap as u32, ..sk };
         self.slots[removed].len = 0;
     }
 }
@@ -134,10 +144,10 @@ mod tests {
         adj.remove(2, 1);
         assert_eq!(adj.faces_of(2), &[0, 2, 3]);
         // Collapse 4 into 1, deleting face 2.
-        adj.merge(1, 4, |f| f == 2);
+        adj.merge(1, 4, &[2]);
         assert_eq!(adj.faces_of(1), &[0, 3]);
         assert_eq!(adj.degree(4), 0);
-        adj.merge(0, 1, |f| f == 0);
+        adj.merge(0, 1, &[0]);
         assert_eq!(adj.faces_of(0), &[1, 3]);
     }
 }

@@ -14,6 +14,29 @@
 //! gives the same bits at any thread count; it was a sixth of the run on the million-face mesh.
 //! The loop itself is sequential: every collapse changes what the next one sees.
 //!
+//! # Where the time goes
+//! Single-threaded on igea-loop-1m to 5000 faces (1.9 s after the changes below, timers
+//! around each step): set-up 0.21 s, first candidates 0.15 s, queue pops 0.23 s, the touch of
+//! each collapse's surroundings 0.47 s (memory latency: a chain of four or five dependent
+//! loads per collapse, slot -> face list -> faces -> corners -> their lists, ~200 ns each on
+//! this machine), guards 0.28 s, collapse and record 0.23 s, re-queueing 0.27 s. Changes that
+//! kept every output bit and helped (same-run ratios to the previous build, alternated runs):
+//! the touch level by level and without branches on loaded data, version stamps next to the
+//! list slots, the radix heap's buckets handing their storage down (peak memory 395 -> 341 MB),
+//! the closed-disk fast path of the fan analysis, marks instead of linear searches in
+//! re-queueing, no counting pass in the list merge; about 0.9x together.
+//!
+//! Tried and dropped:
+//! - Each face's plane computed once (in parallel over faces) and gathered per vertex instead
+//!   of recomputed at each of its three corners: the set-up went from 0.22 to 0.28 s, the
+//!   51 MB plane array's page faults and traffic cost more than the arithmetic saved.
+//! - The vertices and faces renumbered along a Morton curve (tried on a reordered copy of the
+//!   input): the touch only 10-20% faster, about 5% in all, and keeping the outputs identical
+//!   would need the input numbering for every tie, the history and the coarse mesh.
+//! - Software prefetching of the next collapse's surroundings: `_mm_prefetch` needs `unsafe`
+//!   and `std::hint::prefetch_read` is unstable; plain loads issued early stall retirement
+//!   after a few hundred instructions, so they only help within one collapse (the touch).
+//!
 //! Everything runs in a normalised frame: positions translated to the bounding box's centre,
 //! divided by its diagonal and rounded to a grid of `2^-40` diagonals. The rounding makes the
 //! frame exactly the same for a scaled copy of the mesh (scaling perturbs the last bits of the
@@ -90,7 +113,6 @@ struct State {
     faces: Vec<[u32; 3]>,
     face_alive: Vec<bool>,
     vertex_alive: Vec<bool>,
-    version: Vec<u32>,
     adj: Adjacency,
     marks: Marks,
     optimal_placement: bool,
@@ -102,6 +124,7 @@ struct State {
     neighbours: Vec<u32>,
     fan: Vec<u32>,
     removed_faces: Vec<RemovedFace>,
+    gone: Vec<u32>,
     renamed: Vec<u32>,
 }
 
@@ -279,7 +302,6 @@ impl State {
             face_alive: vec![true; faces.len()],
             faces,
             vertex_alive: vec![true; n],
-            version: vec![0; n],
             adj,
             marks: Marks::default(),
             optimal_placement: params.optimal_placement,
@@ -290,6 +312,7 @@ impl State {
             neighbours: Vec::new(),
             fan: Vec::new(),
             removed_faces: Vec::new(),
+            gone: Vec::new(),
             renamed: Vec::new(),
         }
     }
@@ -310,13 +333,13 @@ impl State {
                     if self.verts[v as usize].locked || !self.vertex_alive[v as usize] {
                         continue;
                     }
-                    neighbours_of(&self.adj, &self.faces, v, &mut neighbours);
-                    out.extend(neighbours.iter().filter(|&&u| u > v).filter_map(|&u| self.candidate(v, u)));
+                    neighbours_above(&self.adj, &self.faces, v, &mut neighbours);
+                    out.extend(neighbours.iter().filter_map(|&u| self.candidate(v, u)));
                 }
                 out
             })
             .collect();
-        Queue::from_vec(blocks.concat())
+        Queue::from_blocks(&blocks)
     }
 
     /// The queue entry for edge `(v, u)`, or `None` when it may never collapse.
@@ -327,7 +350,7 @@ impl State {
             return None;
         }
         let plan = self.plan(a, b)?;
-        let stamp = self.version[a as usize].wrapping_add(self.version[b as usize]);
+        let stamp = self.adj.version(a as usize).wrapping_add(self.adj.version(b as usize));
         Some(Candidate::new(plan.cost, a, b, stamp))
     }
 
@@ -336,7 +359,7 @@ impl State {
     fn is_current(&self, c: &Candidate) -> bool {
         // Stamps only grow and a removed vertex's is bumped at its removal, so the sum matches
         // only when neither endpoint changed or disappeared since the push.
-        self.version[c.a() as usize].wrapping_add(self.version[c.b() as usize]) == c.stamp()
+        self.adj.version(c.a() as usize).wrapping_add(self.adj.version(c.b() as usize)) == c.stamp()
     }
 
     /// Placement and cost of collapsing `(a, b)`, `a < b` [GH97, section 4]: the quadric's
@@ -421,33 +444,47 @@ impl State {
         Ok(if keep_a { (a, b, plan) } else { (b, a, plan) })
     }
 
-    /// Loads everything a collapse of `(a, b)` reads, in one loop of independent loads, so
-    /// that their cache misses overlap instead of being paid one at a time by the guards, the
+    /// Loads everything a collapse of `(a, b)` reads, in loops of independent loads, so that
+    /// their cache misses overlap instead of being paid one at a time by the guards, the
     /// collapse and the re-queueing: both cache lines of every vertex record around the edge
     /// (marks and positions in one, most of the quadric in the other), their version stamps
     /// (for the new candidates), the face lists of the corners of the faces on the edge and
     /// the endpoints' positions in the input's units.
+    ///
+    /// The loads go level by level (the faces of both fans, then per face one corner and one
+    /// list), with no branch on loaded data: a loop over all three corners of each face with a
+    /// test for the faces on the edge was too long for the core's reorder window to keep the
+    /// later faces' misses in flight, and each mispredicted test on a missing face serialised
+    /// the faces after it. The corner after `v` in each of `v`'s faces is each neighbour once
+    /// (all but one on a boundary). This took the touch from 0.62 to 0.47 s on igea-loop-1m
+    /// (with the stamps next to the slots, see `Adjacency::version`).
     #[inline]
     fn touch_surroundings(&self, a: u32, b: u32) {
+        /// Longer fans are touched in part (this is only a warm-up).
+        const MAX: usize = 16;
         let (ai, bi) = (a as usize, b as usize);
         let mut touch = self.out[ai][0] + self.out[bi][0];
         let mut stamps = 0u32;
-        for v in [ai, bi] {
-            for &fi in self.adj.faces_of(v) {
-                let f = &self.faces[fi as usize];
-                for &c in f {
-                    let w = &self.verts[c as usize];
-                    touch += w.q.m[0] + w.pos[0];
-                    stamps = stamps.wrapping_add(self.version[c as usize]);
-                }
-                // The faces on the edge are deleted from their third corner's list.
-                if v == ai && f.contains(&b) {
-                    for &c in f {
-                        stamps =
-                            stamps.wrapping_add(self.adj.faces_of(c as usize).first().copied().unwrap_or(0));
-                    }
-                }
-            }
+        let (fa, fb) = (self.adj.faces_of(ai), self.adj.faces_of(bi));
+        let (fa, fb) = (&fa[..fa.len().min(MAX)], &fb[..fb.len().min(MAX)]);
+        let mut corners = [[0u32; 3]; 2 * MAX];
+        let n = fa.len() + fb.len();
+        for (slot, &fi) in corners.iter_mut().zip(fa.iter().chain(fb)) {
+            *slot = self.faces[fi as usize];
+        }
+        for (k, f) in corners[..n].iter().enumerate() {
+            let (v, other) = if k < fa.len() { (a, b) } else { (b, a) };
+            let at = (f[1] == v) as usize + 2 * (f[2] == v) as usize;
+            let next = f[(at + 1) % 3];
+            let third = f[(at + 2) % 3];
+            let w = &self.verts[next as usize];
+            touch += w.q.m[0] + w.pos[0];
+            stamps = stamps.wrapping_add(self.adj.version(next as usize));
+            // The faces on the edge are deleted from their third corner's list; any other face
+            // reads `v`'s own list again.
+            let t = if third == other { next } else { v };
+            let t = if next == other { third } else { t };
+            stamps = stamps.wrapping_add(self.adj.faces_of(t as usize).first().copied().unwrap_or(0));
         }
         std::hint::black_box((touch, stamps));
     }
@@ -477,8 +514,12 @@ impl State {
                 }
             }
         }
-        let face_alive = &self.face_alive;
-        self.adj.merge(ki, ri, |fi| !face_alive[fi as usize]);
+        // The lists are exact, so the faces to drop from the two fans are the ones just
+        // deleted (two, one on a boundary): a search of those instead of a random read of
+        // `face_alive` per face, and no counting pass.
+        self.gone.clear();
+        self.gone.extend(self.removed_faces.iter().map(|r| r.face));
+        self.adj.merge(ki, ri, &self.gone);
 
         let (a, b) = if kept < removed { (ki, ri) } else { (ri, ki) };
         let new_out = match plan.placement {
@@ -502,14 +543,25 @@ impl State {
         self.verts[ki].q = plan.quadric;
         self.verts[ki].boundary |= self.verts[ri].boundary;
         self.vertex_alive[ri] = false;
-        self.version[ki] += 1;
-        self.version[ri] += 1;
+        self.adj.bump_version(ki);
+        self.adj.bump_version(ri);
         self.removed_faces.len()
     }
 
     /// Queues the edges around `v` afresh (their costs changed with `v`'s quadric and position).
     fn requeue_around(&mut self, v: u32, queue: &mut Queue) {
-        neighbours_of(&self.adj, &self.faces, v, &mut self.neighbours);
+        // The distinct neighbours in fan order (of first appearance), deduplicated by marks in
+        // the vertex records, which `candidate` reads next anyway, instead of a linear search
+        // over the neighbours found so far (re-queueing 0.31 -> 0.27 s on igea-loop-1m).
+        self.neighbours.clear();
+        self.marks.clear(&mut self.verts);
+        for &fi in self.adj.faces_of(v as usize) {
+            for &u in &self.faces[fi as usize] {
+                if u != v && self.marks.insert(&mut self.verts, u) {
+                    self.neighbours.push(u);
+                }
+            }
+        }
         for i in 0..self.neighbours.len() {
             if let Some(c) = self.candidate(v, self.neighbours[i]) {
                 queue.push(c);
@@ -525,14 +577,15 @@ impl State {
     }
 }
 
-/// The distinct neighbours of `v`, into `out`, in fan order.
+/// The distinct neighbours of `v` above `v`, into `out`, in fan order (of first appearance).
 #[inline]
-fn neighbours_of(adj: &Adjacency, faces: &[[u32; 3]], v: u32, out: &mut Vec<u32>) {
+fn neighbours_above(adj: &Adjacency, faces: &[[u32; 3]], v: u32, out: &mut Vec<u32>) {
     out.clear();
     for &fi in adj.faces_of(v as usize) {
         for &u in &faces[fi as usize] {
-            // A fan has a handful of neighbours: a linear search beats marking them.
-            if u != v && !out.contains(&u) {
+            // A fan has a handful of neighbours, half of them above `v`: a linear search beats
+            // marking them.
+            if u > v && !out.contains(&u) {
                 out.push(u);
             }
         }
@@ -561,6 +614,15 @@ impl Fan {
     /// edge-connected fan; returns (manifold: no edge with more than two faces and one fan,
     /// boundary: an edge with one face).
     fn analyse(&mut self, v: usize, fan: &[u32], faces: &[[u32; 3]]) -> (bool, bool) {
+        if is_closed_disk(v as u32, fan, faces) {
+            return (true, false);
+        }
+        self.analyse_any(v, fan, faces)
+    }
+
+    /// [`Fan::analyse`] for any fan: counts each edge's faces and joins the faces across shared
+    /// edges (union-find).
+    fn analyse_any(&mut self, v: usize, fan: &[u32], faces: &[[u32; 3]]) -> (bool, bool) {
         self.edges.clear();
         self.uf.clear();
         self.uf.extend(0..fan.len() as u32);
@@ -587,6 +649,55 @@ impl Fan {
     }
 }
 
+/// Whether `fan` (the faces around `v`) is one consistently oriented closed disk: each face
+/// `(v, n, p)` (corners after and before `v`) is followed across its edge `(v, p)` by the face
+/// whose `n` is `p`, and these steps go once around all the faces. Then every edge of `v` has
+/// two faces and the fan is edge-connected, so [`Fan::analyse_any`] would find it manifold and
+/// not on a boundary. It is the common case, and this test skips the edge counting and the
+/// union-find: `Fan::analyse` went from 140 to 80 million instructions on igea.ply (every
+/// vertex there is interior), about 0.02 s of the set-up on igea-loop-1m.
+fn is_closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> bool {
+    /// Larger fans take the general path.
+    const MAX: usize = 16;
+    let k = fan.len();
+    if !(3..=MAX).contains(&k) {
+        return false;
+    }
+    let (mut next, mut prev) = ([0u32; MAX], [0u32; MAX]);
+    for (i, &fi) in fan.iter().enumerate() {
+        let f = faces[fi as usize];
+        let at = (f[1] == v) as usize + 2 * (f[2] == v) as usize;
+        if f[at] != v {
+            return false;
+        }
+        (next[i], prev[i]) = (f[(at + 1) % 3], f[(at + 2) % 3]);
+    }
+    // Distinct `n` make the step a function. A walk that first comes back to face 0 after `k`
+    // steps then went once around every face, so the `p` are the `n` in another order.
+    for i in 1..k {
+        for j in 0..i {
+            if next[i] == next[j] {
+                return false;
+            }
+        }
+    }
+    let mut at = 0;
+    for step in 1..=k {
+        let mut j = 0;
+        while j < k && next[j] != prev[at] {
+            j += 1;
+        }
+        if j == k {
+            return false;
+        }
+        if j == 0 {
+            return step == k;
+        }
+        at = j;
+    }
+    false
+}
+
 /// Union of two local fan faces; whether they were apart.
 fn union(parent: &mut [u32], a: u32, b: u32) -> bool {
     let find = |p: &mut [u32], mut x: u32| {
@@ -603,4 +714,35 @@ fn union(parent: &mut [u32], a: u32, b: u32) -> bool {
     let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
     parent[hi as usize] = lo;
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cubist_mesh::shapes;
+
+    #[test]
+    fn closed_disk_test_agrees_with_the_general_analysis() {
+        let mesh = shapes::icosphere(2);
+        let all = mesh.faces().to_vec();
+        // The closed sphere, the sphere with a hole, and with one face turned over.
+        let mut holed = all.clone();
+        holed.remove(7);
+        let mut flipped = all.clone();
+        flipped[3].swap(0, 1);
+        for faces in [all, holed, flipped] {
+            let adj = Adjacency::new(mesh.n_vertices(), &faces, |_| false);
+            let mut fan = Fan::default();
+            let mut closed = 0;
+            for v in 0..mesh.n_vertices() {
+                let general = fan.analyse_any(v, adj.faces_of(v), &faces);
+                if is_closed_disk(v as u32, adj.faces_of(v), &faces) {
+                    assert_eq!(general, (true, false), "vertex {v}");
+                    closed += 1;
+                }
+                assert_eq!(fan.analyse(v, adj.faces_of(v), &faces), general, "vertex {v}");
+            }
+            assert!(closed > mesh.n_vertices() / 2);
+        }
+    }
 }
