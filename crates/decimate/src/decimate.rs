@@ -15,16 +15,19 @@
 //! The loop itself is sequential: every collapse changes what the next one sees.
 //!
 //! # Where the time goes
-//! Single-threaded on igea-loop-1m to 5000 faces (1.9 s after the changes below, timers
-//! around each step): set-up 0.21 s, first candidates 0.15 s, queue pops 0.23 s, the touch of
-//! each collapse's surroundings 0.47 s (memory latency: a chain of four or five dependent
-//! loads per collapse, slot -> face list -> faces -> corners -> their lists, ~200 ns each on
-//! this machine), guards 0.28 s, collapse and record 0.23 s, re-queueing 0.27 s. Changes that
-//! kept every output bit and helped (same-run ratios to the previous build, alternated runs):
-//! the touch level by level and without branches on loaded data, version stamps next to the
-//! list slots, the radix heap's buckets handing their storage down (peak memory 395 -> 341 MB),
-//! the closed-disk fast path of the fan analysis, marks instead of linear searches in
-//! re-queueing, no counting pass in the list merge; about 0.9x together.
+//! Single-threaded on igea-loop-1m to 5000 faces, timers around each step (they add about
+//! 0.1 s), before -> after the changes below: set-up 0.23 -> 0.21 s, first candidates 0.19 ->
+//! 0.16 s, queue pops 0.19 -> 0.24 s, the touch of each collapse's surroundings 0.63 -> 0.48 s,
+//! guards 0.27 -> 0.28 s, collapse and record 0.25 -> 0.23 s (the history's pushes about 0.1 s
+//! of it, mostly first-touch page faults), re-queueing 0.32 -> 0.27 s; 2.12 -> 1.89 s in all.
+//! The touch is memory latency: four or five dependent loads per collapse (slot -> face list
+//! -> faces -> corners and their lists), ~200 ns each on this machine with 4 KiB pages; the
+//! guards, the collapse and the re-queueing then find their data in cache. Changes that kept
+//! every output bit and helped: the touch level by level and without branches on loaded data,
+//! version stamps next to the list slots, the radix heap's buckets handing their storage down
+//! (peak memory 395 -> 341 MB), the closed-disk fast path of the fan analysis, marks instead of
+//! linear searches in re-queueing, no counting pass in the list merge: 0.91x the time of the
+//! previous build (median of 8 alternated pairs, 1 thread).
 //!
 //! Tried and dropped:
 //! - Each face's plane computed once (in parallel over faces) and gathered per vertex instead
@@ -36,6 +39,9 @@
 //! - Software prefetching of the next collapse's surroundings: `_mm_prefetch` needs `unsafe`
 //!   and `std::hint::prefetch_read` is unstable; plain loads issued early stall retirement
 //!   after a few hundred instructions, so they only help within one collapse (the touch).
+//! - Not touching the third corners' lists (the last level of the chain): touch 0.05 s
+//!   faster, collapse 0.07 s slower. Deleting faces from those lists lazily would save at most
+//!   that 0.05 s, against a liveness test in every loop over a fan; not done.
 //!
 //! Everything runs in a normalised frame: positions translated to the bounding box's centre,
 //! divided by its diagonal and rounded to a grid of `2^-40` diagonals. The rounding makes the
@@ -456,8 +462,9 @@ impl State {
     /// test for the faces on the edge was too long for the core's reorder window to keep the
     /// later faces' misses in flight, and each mispredicted test on a missing face serialised
     /// the faces after it. The corner after `v` in each of `v`'s faces is each neighbour once
-    /// (all but one on a boundary). This took the touch from 0.62 to 0.47 s on igea-loop-1m
-    /// (with the stamps next to the slots, see `Adjacency::version`).
+    /// (all but one on a boundary). Timed on igea-loop-1m: 0.49-0.56 s against 0.57-0.60 s
+    /// for the old loop (both with the stamps next to the slots, see `Adjacency::version`,
+    /// which took the touch from 0.66 to 0.55 s and the pops from 0.21 to 0.26 s).
     #[inline]
     fn touch_surroundings(&self, a: u32, b: u32) {
         /// Longer fans are touched in part (this is only a warm-up).
