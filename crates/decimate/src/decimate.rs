@@ -33,9 +33,11 @@
 //! - Each face's plane computed once (in parallel over faces) and gathered per vertex instead
 //!   of recomputed at each of its three corners: the set-up went from 0.22 to 0.28 s, the
 //!   51 MB plane array's page faults and traffic cost more than the arithmetic saved.
-//! - The vertices and faces renumbered along a Morton curve (tried on a reordered copy of the
-//!   input): the touch only 10-20% faster, about 5% in all, and keeping the outputs identical
-//!   would need the input numbering for every tie, the history and the coarse mesh.
+//! - The vertices (and faces) renumbered along a Morton curve, tried on reordered copies of the
+//!   input (median index distance along an edge 140 000 -> 4): no faster with this build
+//!   (2.10-2.21 s against 2.06-2.08 s, timers on), and keeping the outputs identical would need
+//!   the input numbering for every tie, the history and the coarse mesh. The misses are DRAM
+//!   latency whatever the order, not pages or TLB.
 //! - Software prefetching of the next collapse's surroundings: `_mm_prefetch` needs `unsafe`
 //!   and `std::hint::prefetch_read` is unstable; plain loads issued early stall retirement
 //!   after a few hundred instructions, so they only help within one collapse (the touch).
