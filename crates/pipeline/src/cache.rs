@@ -379,7 +379,7 @@ fn header(slot: Slot, key: &Key, payload: &[u8]) -> Vec<u8> {
     h.extend_from_slice(&slot_name_bytes(slot));
     h.extend_from_slice(&key.0);
     h.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    h.extend_from_slice(blake3::hash(payload).as_bytes());
+    h.extend_from_slice(crate::key::digest(payload).as_bytes());
     debug_assert_eq!(h.len(), HEADER_BYTES);
     h
 }
@@ -427,7 +427,7 @@ fn check_header(b: &[u8], expect: Option<(Slot, &Key)>, file_len: u64) -> Result
 
 fn check(b: &[u8], expect: Option<(Slot, &Key)>, checksum: bool) -> Result<(), String> {
     check_header(b, expect, b.len() as u64)?;
-    if checksum && blake3::hash(&b[HEADER_BYTES..]).as_bytes()[..] != b[72..104] {
+    if checksum && crate::key::digest(&b[HEADER_BYTES..]).as_bytes()[..] != b[72..104] {
         return Err("payload checksum mismatch (corrupted)".into());
     }
     Ok(())

@@ -50,7 +50,20 @@ impl fmt::Display for Key {
 
 /// The blake3 hash of the input file's bytes.
 pub fn input_hash(bytes: &[u8]) -> Key {
-    Key(*blake3::hash(bytes).as_bytes())
+    Key(*digest(bytes).as_bytes())
+}
+
+/// `blake3::hash(bytes)`, on rayon's pool when `bytes` is large: the same hash (blake3's tree
+/// does not depend on the number of threads). It hashes the input scan and the cache entries,
+/// 26 MB and 74 MB for igea-loop-1m.ply, where a cached `--until decimate` run took 190 ms
+/// against 197-206 ms single-threaded (alternated). Below 128 KiB the threads cost more than
+/// they save (blake3's documentation).
+pub fn digest(bytes: &[u8]) -> blake3::Hash {
+    if bytes.len() < 128 << 10 {
+        blake3::hash(bytes)
+    } else {
+        blake3::Hasher::new().update_rayon(bytes).finalize()
+    }
 }
 
 /// Canonical bytes of a serialisable parameter value (see the module doc).
@@ -131,6 +144,15 @@ pub fn stage_key(stage: Stage, input: &Key, params: &[u8], deps: &[Key]) -> Key 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn threaded_digest_is_blake3() {
+        // Entries written by a single-threaded build must still check out.
+        let bytes: Vec<u8> = (0..3_000_017u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+        for n in [0, 1, 1024, 128 << 10, (128 << 10) + 1, bytes.len()] {
+            assert_eq!(digest(&bytes[..n]), blake3::hash(&bytes[..n]), "{n} bytes");
+        }
+    }
 
     #[derive(Serialize)]
     struct P {
