@@ -55,7 +55,7 @@ pub const DEFAULT_TARGET_FACES: usize = 20_000;
 /// iterations and ends within 0.08% of the plain run's energy, lower in 22 of 25 cases (every
 /// shared mesh decimated to 2k, 5k and 20k faces, `scripts/accelerated_coarse.sh`); on
 /// igea-loop-1m.ply at 20k faces 96 against 796 iterations, which takes the cold run of
-/// `configs/igea-1m.toml` from about 4.8 s to 3.7 s. `acceleration = "none"` gives the
+/// `configs/igea-1m.toml` from about 4.4 s to 3.5 s. `acceleration = "none"` gives the
 /// reference's iteration.
 pub const DEFAULT_ACCELERATION: cubist_stylize::Acceleration =
     cubist_stylize::Acceleration::Anderson { m: 5 };
