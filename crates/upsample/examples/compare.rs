@@ -11,8 +11,9 @@
 //! `--gauge` (default `centroid`: the stylization is defined up to one translation per
 //! component, and the area-weighted mean is the gauge in which two runs on different meshes
 //! are comparable; `pinned` is the reference's). The coarse one counts negative cotangent
-//! weights as zero unless `--coarse-weights signed`, as the pipeline's configs do on decimated
-//! meshes (`nonnegative_weights`); the direct run and the refinement keep the full mesh's.
+//! weights as zero unless `--coarse-weights signed`, as the pipeline does by default
+//! (`nonnegative_weights`); the direct run and the refinement keep the full mesh's signed
+//! weights, so that the refinement descends the direct run's energy.
 //! `--direct-tol` stops the direct run at that `reldv_tolerance` instead of the reference's
 //! `1e-3` (with no cap on the iterations), `--refine-tol` the refinement: the bunny is still
 //! changing when `reldV` first falls below `1e-3`, so the two runs stop at different points of
