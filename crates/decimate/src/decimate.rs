@@ -483,9 +483,7 @@ impl State {
         }
         for (k, f) in corners[..n].iter().enumerate() {
             let (v, other) = if k < fa.len() { (a, b) } else { (b, a) };
-            let at = (f[1] == v) as usize + 2 * (f[2] == v) as usize;
-            let next = f[(at + 1) % 3];
-            let third = f[(at + 2) % 3];
+            let (next, third) = around(*f, v).1;
             let w = &self.verts[next as usize];
             touch += w.q.m[0] + w.pos[0];
             stamps = stamps.wrapping_add(self.adj.version(next as usize));
@@ -674,12 +672,11 @@ fn is_closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> bool {
     }
     let (mut next, mut prev) = ([0u32; MAX], [0u32; MAX]);
     for (i, &fi) in fan.iter().enumerate() {
-        let f = faces[fi as usize];
-        let at = (f[1] == v) as usize + 2 * (f[2] == v) as usize;
-        if f[at] != v {
+        let (holds_v, after_before) = around(faces[fi as usize], v);
+        if !holds_v {
             return false;
         }
-        (next[i], prev[i]) = (f[(at + 1) % 3], f[(at + 2) % 3]);
+        (next[i], prev[i]) = after_before;
     }
     // Distinct `n` make the step a function. A walk that first comes back to face 0 after `k`
     // steps then went once around every face, so the `p` are the `n` in another order.
@@ -705,6 +702,15 @@ fn is_closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> bool {
         at = j;
     }
     false
+}
+
+/// The corners after and before `v` in face `f` (in its orientation), found without a
+/// branch on the face's data, and whether `f` holds `v` at all (if not, the pair is
+/// meaningless).
+#[inline]
+fn around(f: [u32; 3], v: u32) -> (bool, (u32, u32)) {
+    let at = (f[1] == v) as usize + 2 * (f[2] == v) as usize;
+    (f[at] == v, (f[(at + 1) % 3], f[(at + 2) % 3]))
 }
 
 /// Union of two local fan faces; whether they were apart.

@@ -205,9 +205,7 @@ impl Queue {
             }
         }
     }
-}
 
-impl Queue {
     /// The bucket that most of `moving` lands in, if it is empty (so it can take `moving`'s
     /// storage over).
     fn main_target(&self, moving: &[Candidate]) -> Option<usize> {
