@@ -21,7 +21,8 @@
 //! acceleration (`m = 5`) instead of the plain iteration.
 //!
 //! The direct stylization is cached in `OUT_DIR/<mesh>-direct-<gauge>.ply`; the pipeline
-//! result goes to `OUT_DIR/<mesh>-<N>-<transform>-r<REFINE>-<gauge>-<weights>.ply`. One JSON
+//! result goes to `OUT_DIR/<mesh>-<N>-<transform>-r<REFINE>-<gauge>-<weights>.ply` (both names
+//! gain `-tol<T>` and `-anderson` tags when those options are set). One JSON
 //! line of metrics (with both paths) is printed.
 
 use std::path::{Path, PathBuf};
