@@ -18,11 +18,16 @@ and the coarse mesh's first face is another one. The script also reports the Hau
 distance after translating the pipeline's result onto the direct one's vertex centroid
 ("aligned"). The targets are checked on the raw distances. The coarse run counts negative
 cotangent weights as zero as the pipeline's configs do (`--coarse-weights signed` to keep
-them); "cube coarse" is the stylized coarse mesh's own cubeness. `--direct-tol` and
-`--refine-tol` set the reldV tolerance at which the direct run and the refinement stop (default
-the reference's 1e-3; the refinement still runs at most `--refine` iterations).
-`--acceleration anderson` runs all three stylizations with Anderson acceleration, as the
-pipeline does by default (the example's default, `none`, is the reference's iteration).
+them; the refinement does the same, as the pipeline's does); "cube coarse" is the stylized
+coarse mesh's own cubeness.
+
+What is compared, by default: the pipeline as `cubist run` runs it (Anderson acceleration;
+`--acceleration none` for the reference's plain iteration everywhere) against the direct
+stylization run to convergence (`--direct-tol`, default 1e-5): stopped at the reference's 1e-3
+the direct run on the bunny is still forming facets, 2.9 % of its faces away from where it
+converges, which is more than the targets allow the pipeline. `--refine N` refines with at most
+N full-resolution iterations, stopping once reldV < `--refine-tol` (default the upsampler's
+1e-4).
 
 Set-up (from the repository root):
     python3 -m venv .venv && .venv/bin/pip install -r scripts/requirements.txt
@@ -99,9 +104,9 @@ def main():
     ap.add_argument("--refine", type=int, default=0, help="refine_iterations")
     ap.add_argument("--gauge", default="centroid", choices=["centroid", "pinned"])
     ap.add_argument("--coarse-weights", default="nonnegative", choices=["nonnegative", "signed"])
-    ap.add_argument("--direct-tol", type=float, help="reldv_tolerance of the direct run (default 1e-3)")
-    ap.add_argument("--refine-tol", type=float, help="reldv_tolerance of the refinement (default 1e-3)")
-    ap.add_argument("--acceleration", default="none", choices=["none", "anderson"])
+    ap.add_argument("--direct-tol", type=float, default=1e-5, help="reldv_tolerance of the direct run")
+    ap.add_argument("--refine-tol", type=float, help="reldv_tolerance of the refinement (default 1e-4)")
+    ap.add_argument("--acceleration", default="anderson", choices=["none", "anderson"])
     args = ap.parse_args()
     out = Path(args.out)
     rows = []

@@ -177,6 +177,10 @@ pub struct UpsampleSpec {
     /// (default) turns it off: on a million-face scan each iteration costs about as much as
     /// the whole coarse stylization, and factoring the full Laplacian dominates the run.
     pub refine_iterations: usize,
+    /// The refinement stops earlier once `reldV` falls below this: finite and > 0, default
+    /// `1e-4`, tighter than `[stylize] reldv_tolerance` because a warm start's `reldV` is small
+    /// from its first step (see `cubist_upsample::Params::refine_tolerance`).
+    pub refine_tolerance: f64,
 }
 
 impl Default for UpsampleSpec {
@@ -184,6 +188,7 @@ impl Default for UpsampleSpec {
         let p = cubist_upsample::Params::default();
         Self {
             refine_iterations: p.refine_iterations,
+            refine_tolerance: p.refine_tolerance,
             regularization: p.regularization,
             transform: match p.transform {
                 cubist_upsample::TransformUpdate::Kept => Transform::Kept,
@@ -209,6 +214,7 @@ impl UpsampleSpec {
     pub fn params(&self, stylize: &cubist_stylize::Params) -> cubist_upsample::Params {
         cubist_upsample::Params {
             refine_iterations: self.refine_iterations,
+            refine_tolerance: self.refine_tolerance,
             refine_stylize: stylize.clone(),
             regularization: self.regularization,
             transform: match self.transform {

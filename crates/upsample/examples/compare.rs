@@ -10,15 +10,16 @@
 //! Every stylization (direct, coarse, refinement) runs with the reference's parameters and the
 //! `--gauge` (default `centroid`: the stylization is defined up to one translation per
 //! component, and the area-weighted mean is the gauge in which two runs on different meshes
-//! are comparable; `pinned` is the reference's). The coarse one counts negative cotangent
-//! weights as zero unless `--coarse-weights signed`, as the pipeline does by default
-//! (`nonnegative_weights`); the direct run and the refinement keep the full mesh's signed
-//! weights, so that the refinement descends the direct run's energy.
+//! are comparable; `pinned` is the reference's). The coarse run and the refinement count
+//! negative cotangent weights as zero unless `--coarse-weights signed`, as the pipeline does by
+//! default (`nonnegative_weights`, used by its refinement too); the direct run keeps the
+//! reference's signed weights.
 //! `--direct-tol` stops the direct run at that `reldv_tolerance` instead of the reference's
-//! `1e-3` (with no cap on the iterations), `--refine-tol` the refinement: the bunny is still
-//! changing when `reldV` first falls below `1e-3`, so the two runs stop at different points of
-//! their way to the same solution. `--acceleration anderson` runs all three with Anderson
-//! acceleration (`m = 5`) instead of the plain iteration.
+//! `1e-3` (with no cap on the iterations): the bunny is still forming facets when `reldV` first
+//! falls below `1e-3`, so the converged result (`1e-5`) is the one to compare with.
+//! `--refine-tol` stops the refinement (default the upsampler's `refine_tolerance`, `1e-4`).
+//! `--acceleration anderson` runs all three with Anderson acceleration (`m = 5`), as the
+//! pipeline does by default, instead of the plain iteration.
 //!
 //! The direct stylization is cached in `OUT_DIR/<mesh>-direct-<gauge>.ply`; the pipeline
 //! result goes to `OUT_DIR/<mesh>-<N>-<transform>-r<REFINE>-<gauge>-<weights>.ply` (both names
@@ -116,11 +117,13 @@ fn main() -> Result<()> {
     let t_sty = t0.elapsed().as_secs_f64();
     // What the coarse level itself holds, apart from the upsampler's error.
     let coarse_cubeness = cubeness(&dec.coarse.with_positions(coarse.positions.clone())?);
-    let refine_stylize = cubist_stylize::Params {
-        reldv_tolerance: refine_tol.unwrap_or(stylize_params.reldv_tolerance),
-        ..stylize_params
+    let params = Params {
+        transform,
+        refine_iterations: refine,
+        refine_tolerance: refine_tol.unwrap_or(cubist_upsample::DEFAULT_REFINE_TOLERANCE),
+        refine_stylize: coarse_params,
+        ..Params::default()
     };
-    let params = Params { transform, refine_iterations: refine, refine_stylize, ..Params::default() };
     let t0 = Instant::now();
     let up = upsample(&dec.history, &dec.coarse, &coarse.positions, &params, &mut |_, _| {})?;
     let t_up = t0.elapsed().as_secs_f64();

@@ -22,8 +22,11 @@
 //!   every non-rigid affine map; see the `fit` module.
 //! - A vertex keeps the map and position its split gave it ([`TransformUpdate::Kept`]);
 //!   refitting the neighbours after each split ([`TransformUpdate::Refit`]) smooths creases.
-//! - `refine_iterations > 0` runs that many full-resolution `cubist-stylize` iterations
-//!   warm-started from the upsampled positions.
+//! - `refine_iterations > 0` runs up to that many full-resolution `cubist-stylize` iterations
+//!   warm-started from the upsampled positions, stopping once reldV < `refine_tolerance`
+//!   (default 1e-4). Refined this way from 20k faces, the pipeline lands on the converged direct
+//!   stylization of bumpy, rocker-arm and the bunny within every target of issue 5 (workspace
+//!   README, "Upsampling against direct stylization").
 //!
 //! # Measured: Kept against Refit
 //! Pipeline (cubist-decimate to N, cubist-stylize defaults, upsample) against stylizing the
@@ -77,5 +80,5 @@ mod stencils;
 mod upsample;
 
 pub use error::Error;
-pub use params::{Params, TransformUpdate};
+pub use params::{DEFAULT_REFINE_TOLERANCE, Params, TransformUpdate};
 pub use upsample::{Report, Upsampled, upsample};

@@ -116,6 +116,7 @@ pub fn upsample(
             .map_err(|_| Error::Inconsistent { collapse: 0, what: "the full rest mesh is invalid" })?;
         let stylize = cubist_stylize::Params {
             max_iterations: params.refine_iterations,
+            reldv_tolerance: params.refine_tolerance,
             ..params.refine_stylize.clone()
         };
         let refined = cubist_stylize::Stylizer::new(&full_rest, &stylize)?

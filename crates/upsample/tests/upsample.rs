@@ -122,6 +122,11 @@ fn bad_inputs_are_reported() {
     assert!(matches!(err, Error::Inconsistent { .. }), "{err}");
     let bad = Params { regularization: -1.0, ..Params::default() };
     assert!(matches!(upsample(&h, &coarse, coarse.positions(), &bad, none), Err(Error::InvalidParam { .. })));
+    for t in [0.0, -1e-4, f64::NAN, f64::INFINITY] {
+        let bad = Params { refine_tolerance: t, ..Params::default() };
+        let err = upsample(&h, &coarse, coarse.positions(), &bad, none).unwrap_err();
+        assert!(matches!(err, Error::InvalidParam { name: "refine_tolerance", .. }), "{t}: {err}");
+    }
 }
 
 #[test]
@@ -148,6 +153,21 @@ fn refinement_runs_warm_started_full_resolution_iterations() {
     assert_eq!(refined.faces, full.faces());
     let moved = max_diff(&plain.positions, &refined.positions);
     assert!(moved > 0.0 && moved < 0.2 * diagonal(&full), "refinement moved by {moved}");
+}
+
+#[test]
+fn refinement_stops_at_its_tolerance() {
+    let full = shapes::icosphere(3);
+    let h = decimate(&full, 200);
+    let coarse = h.coarse_mesh(&full).unwrap();
+    let styl = cubist_stylize::stylize(&coarse, &cubist_stylize::Params::default()).unwrap();
+    let iterations = |refine_tolerance: f64| {
+        let params = Params { refine_iterations: 2000, refine_tolerance, ..Params::default() };
+        upsample(&h, &coarse, &styl.positions, &params, &mut |_, _| {}).unwrap().report.refine_iterations
+    };
+    let (loose, default, tight) =
+        (iterations(1e-2), iterations(Params::default().refine_tolerance), iterations(2e-5));
+    assert!(1 <= loose && loose < default && default < tight && tight < 2000, "{loose} {default} {tight}");
 }
 
 #[test]

@@ -26,6 +26,10 @@ pub struct Args {
     /// Full-resolution stylization iterations after upsampling (0: none).
     #[arg(long, default_value_t = 0)]
     pub refine: usize,
+    /// The refinement stops earlier once reldV (the step's largest move relative to the largest
+    /// displacement) falls below this.
+    #[arg(long = "refine-tolerance", value_name = "T", default_value_t = cubist_upsample::DEFAULT_REFINE_TOLERANCE)]
+    pub refine_tolerance: f64,
     /// Cubeness weight of the refinement iterations (the value the coarse mesh was stylized with).
     #[arg(long, default_value_t = cubist_stylize::Params::default().lambda)]
     pub lambda: f64,
@@ -59,6 +63,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     };
     let params = cubist_upsample::Params {
         refine_iterations: args.refine,
+        refine_tolerance: args.refine_tolerance,
         refine_stylize: cubist_stylize::Params { lambda: args.lambda, ..cubist_stylize::Params::default() },
         ..cubist_upsample::Params::default()
     };
