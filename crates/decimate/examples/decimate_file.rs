@@ -31,6 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--min-quality" => params.min_quality = value()?.parse()?,
             "--boundary-weight" => params.boundary_weight = value()?.parse()?,
             "--no-optimal-placement" => params.optimal_placement = false,
+            "--no-polish" => params.polish = false,
             _ => return Err(format!("unknown argument {flag}\n{usage}").into()),
         }
     }

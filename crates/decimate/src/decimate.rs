@@ -193,6 +193,9 @@ pub fn decimate(
         }
     };
     progress(history.len(), planned);
+    if params.polish {
+        state.polish(mesh, params, &mut history);
+    }
     let coarse = state.coarse_mesh();
     let report = Report {
         input_faces: n_faces,
@@ -573,6 +576,50 @@ impl State {
             if let Some(c) = self.candidate(v, self.neighbours[i]) {
                 queue.push(c);
             }
+        }
+    }
+
+    /// Fits the surviving vertices to the input surface (see the `polish` module) and writes
+    /// the new positions into their last collapse records.
+    fn polish(&mut self, mesh: &TriMesh, params: &Params, history: &mut History) {
+        if history.is_empty() {
+            return;
+        }
+        let n = self.verts.len();
+        let (center, diag) = (self.center, self.diag);
+        let to_frame = move |p: Vec3| scale(sub(p, center), 1.0 / diag).map(to_grid);
+        // Backwards through the history: the first record keeping a vertex is its last, and
+        // a removed vertex goes where its keeper goes in the end.
+        let mut coarse_of: Vec<u32> = (0..n as u32).collect();
+        let mut last = vec![u32::MAX; n];
+        for (i, c) in history.collapses().iter().enumerate().rev() {
+            coarse_of[c.removed as usize] = coarse_of[c.kept as usize];
+            if last[c.kept as usize] == u32::MAX {
+                last[c.kept as usize] = i as u32;
+            }
+        }
+        let (adj, verts) = (&self.adj, &self.verts);
+        let faces_of = |v: usize| adj.faces_of(v);
+        let movable = |v: usize| last[v] != u32::MAX && !verts[v].locked && !verts[v].pinned;
+        let position = |v: usize| verts[v].pos;
+        let input = crate::polish::Input {
+            full: mesh.positions(),
+            to_frame: &to_frame,
+            full_faces: mesh.faces(),
+            coarse_of: &coarse_of,
+            faces: &self.faces,
+            face_alive: &self.face_alive,
+            faces_of: &faces_of,
+            movable: &movable,
+            position: &position,
+            min_quality: params.min_quality,
+        };
+        for (v, p) in crate::polish::polish(&input) {
+            let (v, pos) = (v as usize, p.map(to_grid));
+            let out = add(scale(pos, self.diag), self.center);
+            self.verts[v].pos = pos;
+            self.out[v] = out;
+            history.set_kept_after(last[v] as usize, out);
         }
     }
 

@@ -16,6 +16,8 @@
 //! * `guards`: the checks that keep the result manifold and free of flips and slivers
 //!   (link condition, boundary bridges, tetrahedra, normal turn, face quality).
 //! * `queue`: the lazy-invalidation heap.
+//! * `polish`: the final fit of the coarse vertices to the input surface [Hoppe et al. 1993],
+//!   written into each vertex's last collapse record.
 //! * `decimate`: the driver; [`Params`], [`Report`], [`Error`].
 //!
 //! Decisions are made in a normalised, grid-rounded frame, so the result does not depend on
@@ -40,6 +42,7 @@ mod decimate;
 mod error;
 mod guards;
 mod params;
+mod polish;
 pub mod quadric;
 mod queue;
 mod report;

@@ -50,6 +50,20 @@ pub struct Params {
     /// faces it lowered the maximum Hausdorff distance on rocker-arm (2.9% -> 2.0% of the
     /// diagonal) and the bunny (1.5% -> 0.93%) at a cost of under 5% in the mean, versus 0.02.
     pub min_quality: f64,
+    /// After the last collapse, fit the surviving vertices to the input surface [Hoppe et al.
+    /// 1993] (the `polish` module): the quadric places each vertex where its distance to the
+    /// accumulated planes is least, the fit moves it to bring the coarse *faces* closest to
+    /// the input, which is what the Hausdorff distance measures. Default `true`: on the shared
+    /// meshes at 2 % of the faces it lowers the mean distance from the input to the coarse
+    /// surface by 20-35 %, and on igea-loop-1m to 5000 faces it costs about 40 ms (2 %).
+    ///
+    /// The fitted position goes into each vertex's last collapse record, so replaying the
+    /// history still gives the coarse mesh exactly. The guards (normal turn, slivers) were
+    /// checked on the quadric positions; the fit turns no coarse face by more than 20 degrees
+    /// from them and makes no new sliver, but a level of detail between a vertex's last
+    /// collapse and the end sees its fitted position beside its neighbours' earlier ones,
+    /// which the guards did not check. With `false` every level meets them exactly.
+    pub polish: bool,
 }
 
 impl Default for Params {
@@ -63,6 +77,7 @@ impl Default for Params {
             optimal_placement: true,
             max_normal_turn_deg: 60.0,
             min_quality: 0.1,
+            polish: true,
         }
     }
 }

@@ -137,8 +137,70 @@ fn every_fixture_decimates_manifold_and_replays_exactly() {
         assert_eq!(&History::read_from(&bytes[..]).unwrap(), h, "{name}: history file");
 
         if mesh.n_faces() <= 100_000 {
-            check_every_step(&mesh, h, &params);
+            // The guards hold at every collapse as the decimator made it; the polish then moves
+            // the final positions (see `polish_fits_the_coarse_surface_closer_to_the_input`).
+            let unpolished = run(&mesh, &Params { polish: false, ..params.clone() });
+            check_every_step(&mesh, &unpolished.history, &params);
         }
+    }
+}
+
+/// Mean distance from the input's vertices to the nearest face of `coarse` (brute force).
+fn mean_distance_to(full: &TriMesh, coarse: &TriMesh) -> f64 {
+    let tris: Vec<[[f64; 3]; 3]> = (0..coarse.n_faces()).map(|f| coarse.face_positions(f)).collect();
+    let total: f64 = full
+        .positions()
+        .iter()
+        .map(|&p| tris.iter().map(|&t| point_triangle_distance(p, t)).fold(f64::INFINITY, f64::min))
+        .sum();
+    total / full.n_vertices() as f64
+}
+
+/// Distance from `p` to triangle `[a, b, c]`: to the plane when the projection falls inside,
+/// else to the nearest edge.
+fn point_triangle_distance(p: [f64; 3], [a, b, c]: [[f64; 3]; 3]) -> f64 {
+    let n = cross(sub(b, a), sub(c, a));
+    let nn = dot(n, n);
+    let inside = [(a, b), (b, c), (c, a)].iter().all(|&(u, v)| dot(cross(sub(v, u), sub(p, u)), n) >= 0.0);
+    if nn > 0.0 && inside {
+        return dot(sub(p, a), n).abs() / nn.sqrt();
+    }
+    let segment = |u: [f64; 3], v: [f64; 3]| {
+        let (e, w) = (sub(v, u), sub(p, u));
+        let t = if dot(e, e) > 0.0 { (dot(w, e) / dot(e, e)).clamp(0.0, 1.0) } else { 0.0 };
+        let d = sub(w, [e[0] * t, e[1] * t, e[2] * t]);
+        dot(d, d).sqrt()
+    };
+    segment(a, b).min(segment(b, c)).min(segment(c, a))
+}
+
+#[test]
+fn polish_fits_the_coarse_surface_closer_to_the_input() {
+    for path in fixtures() {
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let mesh = load_clean(&path);
+        if mesh.n_faces() > 30_000 {
+            continue;
+        }
+        let params = Params { target_ratio: Some(0.02), ..Params::default() };
+        let polished = run(&mesh, &params);
+        let plain = run(&mesh, &Params { polish: false, ..params.clone() });
+        // The same collapses; only the last position of each surviving vertex differs.
+        assert_eq!(polished.coarse.faces(), plain.coarse.faces(), "{name}");
+        let pairs = |h: &History| h.collapses().iter().map(|c| (c.kept, c.removed)).collect::<Vec<_>>();
+        assert_eq!(pairs(&polished.history), pairs(&plain.history), "{name}");
+        // No face turns by more than the polish allows or becomes a new sliver.
+        let cos_max = 20f64.to_radians().cos() - 1e-9;
+        for f in 0..plain.coarse.n_faces() {
+            let (p, q) = (plain.coarse.face_positions(f), polished.coarse.face_positions(f));
+            let normal = |t: [[f64; 3]; 3]| cross(sub(t[1], t[0]), sub(t[2], t[0]));
+            let (n0, n1) = (normal(p), normal(q));
+            assert!(dot(n0, n1) >= cos_max * (dot(n0, n0) * dot(n1, n1)).sqrt(), "{name}: face {f} turned");
+        }
+        let (d_plain, d_polished) =
+            (mean_distance_to(&mesh, &plain.coarse), mean_distance_to(&mesh, &polished.coarse));
+        eprintln!("{name}: mean distance to the coarse surface {d_plain:.3e} -> {d_polished:.3e}");
+        assert!(d_polished < 0.97 * d_plain, "{name}: {d_plain} -> {d_polished}");
     }
 }
 

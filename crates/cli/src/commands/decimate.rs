@@ -30,6 +30,11 @@ pub struct Args {
     /// Keep boundary vertices where they are.
     #[arg(long)]
     pub lock_boundary: bool,
+    /// Keep the quadric positions: skip the final fit of the coarse vertices to the input
+    /// surface (which lowers the mean distance by 20-35 % and makes every level of the history
+    /// but the last meet the guards exactly, see `cubist_decimate::Params::polish`).
+    #[arg(long)]
+    pub no_polish: bool,
     /// Decimate the mesh exactly as read. By default it is cleaned first (degenerate and
     /// duplicate faces and unreferenced vertices dropped), and the history's full
     /// resolution is the cleaned mesh (identical to the input when nothing needed cleaning).
@@ -52,6 +57,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         target_ratio: args.ratio,
         max_error_rel: args.max_error,
         lock_boundary: args.lock_boundary,
+        polish: !args.no_polish,
         ..cubist_decimate::Params::default()
     };
     let bar = ctx.bar(0, "decimate");

@@ -183,6 +183,17 @@ impl History {
         self.renamed_offsets.push(self.renamed_corners.len() as u32);
     }
 
+    /// Moves collapse `i`'s kept vertex to `position` after the collapse: for a decimator's
+    /// final adjustment of the coarse positions. Only the last collapse that keeps a vertex
+    /// may be changed this way (a later record keeping it again would hold the old position
+    /// as its `kept_before`, which [`History::validate`] cannot see but a replay would).
+    ///
+    /// # Panics
+    /// If `i` is out of range.
+    pub fn set_kept_after(&mut self, i: usize, position: [f64; 3]) {
+        self.collapses[i].kept_after = position;
+    }
+
     /// Full mesh vertex count.
     pub fn n_full_vertices(&self) -> usize {
         self.n_full_vertices as usize

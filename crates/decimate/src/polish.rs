@@ -1,0 +1,390 @@
+//! The final fit of the coarse positions to the input surface.
+//!
+//! Quadric placement puts each merged vertex where the sum of squared distances *from the
+//! vertex* to its accumulated planes is least [GH97]. The Hausdorff distance measures the
+//! other way round: from points of the input *to the coarse triangles*, whose interiors
+//! interpolate their corners. The polish moves the coarse vertices to minimise that,
+//! [Hoppe et al. 1993]'s distance energy with the correspondence held fixed:
+//!
+//! `E(x) = sum_i w_i (n_t(i) . (sum_k beta_ik x_c(i,k) - p_i))^2 + mu sum_c W_c |x_c - x0_c|^2`
+//!
+//! where each sample `p_i` of the input (the centroid of an input face, weight `w_i` its area;
+//! every input face up to 50,000, else about 8 per coarse face, a stride over the input's
+//! faces) is matched to its closest point on the faces around the coarse vertex its first
+//! corner was merged into (barycentric `beta_i` on face `t(i)`, unit normal `n_t`), `x0` are
+//! the quadric positions and `W_c = sum_t M_t[c][c]` the weight of the samples a vertex
+//! carries, with `mu = 0.1`. The point-to-plane residual leaves tangential motion to the
+//! regulariser, so vertices slide across the surface only as far as they must.
+//!
+//! One round: match, then a block-Jacobi preconditioned conjugate-gradient solve (15-18
+//! iterations on igea-loop-1m; sequential sums, so the bits do not depend on the thread
+//! count). A move that turns one of its faces by more than [`MAX_TURN_DEG`] or drops a face's
+//! quality below the decimator's `min_quality` (when it was above) is undone for the face's
+//! corners, until no face complains. Two rounds (matching again from the fitted positions)
+//! with 32 samples per coarse face gave rocker-arm at 1 % 0.2080 / 1.28 % (mean / max, below)
+//! against this one's 0.2147 / 1.54 %, for 140 ms instead of 40 on igea-loop-1m to 5000
+//! faces.
+//!
+//! Measured with `scripts/compare_decimation.py` (Hausdorff mean, full to coarse, % of the
+//! diagonal, before -> after): rocker-arm at 1 % 0.2993 -> 0.2147, the bunny at 1 % 0.1400 ->
+//! 0.1075, igea-loop-1m to 5000 faces 0.0221 -> 0.0192 and to 20000 0.0063 -> 0.0055; the
+//! maxima fell too (rocker-arm 2.12 -> 1.54). Cost on igea-loop-1m: about 40 ms at 5000 faces,
+//! 90 ms at 20000, single-threaded.
+//!
+//! > [Hoppe et al. 1993] H. Hoppe, T. DeRose, T. Duchamp, J. McDonald, W. Stuetzle, "Mesh
+//! > optimization", SIGGRAPH 1993.
+
+use cubist_mesh::math::{SymAdjugate, Vec3, add, cross, dot, norm, normalized, scale, sub};
+
+/// Weight of the pull towards the quadric positions, relative to each vertex's share of the
+/// matched input.
+const MU: f64 = 0.1;
+
+/// Input vertices matched per coarse face, at most (a stride over the input's vertices).
+const SAMPLES_PER_FACE: usize = 8;
+
+/// ... but at least this many (all of a smaller input's faces).
+const MIN_SAMPLES: usize = 50_000;
+
+/// One matched input vertex: position (normalised frame), weight, and the range of its
+/// candidate faces in the `around` list.
+#[derive(Clone, Copy)]
+struct Sample {
+    p: Vec3,
+    w: f64,
+    faces: (u32, u32),
+}
+
+/// The conjugate-gradient solve stops when the preconditioned residual has shrunk by this
+/// factor, or after `CG_MAX_ITERATIONS`.
+const CG_TOLERANCE: f64 = 1e-6;
+const CG_MAX_ITERATIONS: usize = 100;
+
+/// Matching rounds.
+const ROUNDS: usize = 1;
+
+/// A polished vertex whose faces turn by more than this (degrees) goes back.
+pub const MAX_TURN_DEG: f64 = 20.0;
+
+/// What the polish needs from the decimator's final state, in the normalised frame.
+pub struct Input<'a> {
+    /// Input vertex positions (input units) and the map to the normalised frame.
+    pub full: &'a [Vec3],
+    pub to_frame: &'a dyn Fn(Vec3) -> Vec3,
+    /// Input faces.
+    pub full_faces: &'a [[u32; 3]],
+    /// For each input vertex, the surviving vertex it was merged into (itself if it survived).
+    pub coarse_of: &'a [u32],
+    /// Current faces (full numbering) and which are alive.
+    pub faces: &'a [[u32; 3]],
+    pub face_alive: &'a [bool],
+    /// Faces around each vertex (only meaningful for surviving vertices).
+    pub faces_of: &'a dyn Fn(usize) -> &'a [u32],
+    /// Which surviving vertices may move, and where each is (normalised frame).
+    pub movable: &'a dyn Fn(usize) -> bool,
+    pub position: &'a dyn Fn(usize) -> Vec3,
+    /// `min_quality` of the decimation.
+    pub min_quality: f64,
+}
+
+/// New positions for the movable surviving vertices, starting from `x0` (normalised frame,
+/// full numbering): `(vertex, position)` for each vertex that moved, in increasing order.
+pub fn polish(input: &Input) -> Vec<(u32, Vec3)> {
+    // Work on the surviving vertices only, numbered compactly in increasing full index.
+    let mut local = vec![u32::MAX; input.coarse_of.len()];
+    let mut vertices = Vec::new();
+    let mut faces = Vec::new();
+    for (fi, f) in input.faces.iter().enumerate() {
+        if input.face_alive[fi] {
+            for &c in f {
+                if local[c as usize] == u32::MAX {
+                    local[c as usize] = 0;
+                }
+            }
+        }
+    }
+    for (v, l) in local.iter_mut().enumerate() {
+        if *l == 0 {
+            *l = vertices.len() as u32;
+            vertices.push(v as u32);
+        }
+    }
+    let mut face_slot = vec![u32::MAX; input.faces.len()];
+    for (fi, f) in input.faces.iter().enumerate() {
+        if input.face_alive[fi] {
+            face_slot[fi] = faces.len() as u32;
+            faces.push(f.map(|c| local[c as usize]));
+        }
+    }
+    let movable: Vec<bool> = vertices.iter().map(|&v| (input.movable)(v as usize)).collect();
+    let start: Vec<Vec3> = vertices.iter().map(|&v| (input.position)(v as usize)).collect();
+    // The matched input: the centroid of every `stride`-th input face, so that each coarse
+    // face sees about `SAMPLES_PER_FACE` of them, weighted by its area, with the faces around
+    // the vertex its first corner was merged into as the candidates for its closest point.
+    let budget = (SAMPLES_PER_FACE * faces.len()).max(MIN_SAMPLES);
+    let stride = input.full_faces.len().div_ceil(budget).max(1);
+    let mut around_start = vec![0u32; vertices.len() + 1];
+    for (l, &v) in vertices.iter().enumerate() {
+        around_start[l + 1] = around_start[l] + (input.faces_of)(v as usize).len() as u32;
+    }
+    let around: Vec<u32> = vertices
+        .iter()
+        .flat_map(|&v| (input.faces_of)(v as usize).iter().map(|&fi| face_slot[fi as usize]))
+        .collect();
+    let samples: Vec<Sample> = input
+        .full_faces
+        .iter()
+        .step_by(stride)
+        .filter_map(|f| {
+            let [a, b, c] = f.map(|v| (input.to_frame)(input.full[v as usize]));
+            let w = 0.5 * norm(cross(sub(b, a), sub(c, a)));
+            let l = local[input.coarse_of[f[0] as usize] as usize];
+            (w > 0.0 && l != u32::MAX).then(|| Sample {
+                p: scale(add(add(a, b), c), 1.0 / 3.0),
+                w,
+                faces: (around_start[l as usize], around_start[l as usize + 1]),
+            })
+        })
+        .collect();
+    let mut x = start.clone();
+    let cos_max = MAX_TURN_DEG.to_radians().cos();
+    for _ in 0..ROUNDS {
+        let system = System::assemble(&samples, &around, &faces, &x);
+        let mut delta = system.solve(&movable, &x, &start);
+        // Refuse moves that turn or squash a face; repeat until no face complains.
+        loop {
+            let mut reverted = false;
+            for f in &faces {
+                if f.iter().all(|&c| delta[c as usize] == [0.0; 3]) {
+                    continue;
+                }
+                let before = f.map(|c| x[c as usize]);
+                let after = f.map(|c| add(x[c as usize], delta[c as usize]));
+                if !acceptable(before, after, cos_max, input.min_quality) {
+                    for &c in f {
+                        if delta[c as usize] != [0.0; 3] {
+                            delta[c as usize] = [0.0; 3];
+                            reverted = true;
+                        }
+                    }
+                }
+            }
+            if !reverted {
+                break;
+            }
+        }
+        for (xv, dv) in x.iter_mut().zip(&delta) {
+            *xv = add(*xv, *dv);
+        }
+    }
+    vertices
+        .iter()
+        .zip(x.iter().zip(&start))
+        .filter(|(_, (a, b))| a != b)
+        .map(|(&v, (a, _))| (v, *a))
+        .collect()
+}
+
+fn acceptable(before: [Vec3; 3], after: [Vec3; 3], cos_max: f64, min_quality: f64) -> bool {
+    let normal = |p: [Vec3; 3]| cross(sub(p[1], p[0]), sub(p[2], p[0]));
+    let (nb, na) = (normal(before), normal(after));
+    let (lb, la) = (norm(nb), norm(na));
+    if la <= 0.0 || lb <= 0.0 || dot(nb, na) < cos_max * lb * la {
+        return false;
+    }
+    let quality = |p: [Vec3; 3], l: f64| {
+        let e2: f64 = (0..3).map(|k| dot(sub(p[(k + 1) % 3], p[k]), sub(p[(k + 1) % 3], p[k]))).sum();
+        if e2 > 0.0 { 2.0 * 3f64.sqrt() * l / e2 } else { 0.0 }
+    };
+    let (qb, qa) = (quality(before, lb), quality(after, la));
+    qa >= min_quality || qa >= qb
+}
+
+/// One coarse face's share of `E`.
+struct Row {
+    corners: [u32; 3],
+    normal: Vec3,
+    /// `sum w beta beta^T` over the face's samples.
+    m: [[f64; 3]; 3],
+    /// `sum w beta (n . p)`.
+    r: [f64; 3],
+}
+
+/// The normal equations of `E`, per alive face: `M_t = sum w beta beta^T`, `r_t = sum w beta
+/// (n_t . p)`, and the face's unit normal.
+struct System {
+    faces: Vec<Row>,
+    /// `W_c`, the regulariser's weight per vertex.
+    reg: Vec<f64>,
+}
+
+impl System {
+    fn assemble(samples: &[Sample], around: &[u32], faces: &[[u32; 3]], x: &[Vec3]) -> Self {
+        let mut rows: Vec<Row> = faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|v| x[v as usize]);
+                let normal = normalized(cross(sub(b, a), sub(c, a))).unwrap_or([0.0; 3]);
+                Row { corners: *f, normal, m: [[0.0; 3]; 3], r: [0.0; 3] }
+            })
+            .collect();
+        for &Sample { p, w, faces: (f0, f1) } in samples {
+            let mut best: Option<(f64, u32, [f64; 3])> = None;
+            for &s in &around[f0 as usize..f1 as usize] {
+                let (d2, beta) = closest_on_triangle(p, rows[s as usize].corners.map(|v| x[v as usize]));
+                if best.is_none_or(|(bd, _, _)| d2 < bd) {
+                    best = Some((d2, s, beta));
+                }
+            }
+            let Some((_, s, beta)) = best else { continue };
+            let Row { normal, m, r, .. } = &mut rows[s as usize];
+            let np = dot(*normal, p);
+            for k in 0..3 {
+                for l in 0..3 {
+                    m[k][l] += w * beta[k] * beta[l];
+                }
+                r[k] += w * beta[k] * np;
+            }
+        }
+        let mut reg = vec![0.0; x.len()];
+        for row in &rows {
+            for k in 0..3 {
+                reg[row.corners[k] as usize] += MU * row.m[k][k];
+            }
+        }
+        Self { faces: rows, reg }
+    }
+
+    /// `A delta` for the quadratic part of `E` around the current positions.
+    fn apply(&self, movable: &[bool], d: &[Vec3], out: &mut [Vec3]) {
+        for (o, (&di, &r)) in out.iter_mut().zip(d.iter().zip(&self.reg)) {
+            *o = scale(di, r);
+        }
+        for Row { corners: f, normal: nt, m, .. } in &self.faces {
+            let s = f.map(|c| dot(*nt, d[c as usize]));
+            for k in 0..3 {
+                let c = f[k] as usize;
+                if movable[c] {
+                    let g = m[k][0] * s[0] + m[k][1] * s[1] + m[k][2] * s[2];
+                    out[c] = add(out[c], scale(*nt, g));
+                }
+            }
+        }
+    }
+
+    /// The step `delta` from `x` minimising `E` (conjugate gradients; fixed vertices stay).
+    fn solve(&self, movable: &[bool], x: &[Vec3], x0: &[Vec3]) -> Vec<Vec3> {
+        let n = x.len();
+        // b = -grad E at delta = 0.
+        let mut b = vec![[0.0; 3]; n];
+        for Row { corners: f, normal: nt, m, r } in &self.faces {
+            let s = f.map(|c| dot(*nt, x[c as usize]));
+            for k in 0..3 {
+                let c = f[k] as usize;
+                let g = m[k][0] * s[0] + m[k][1] * s[1] + m[k][2] * s[2] - r[k];
+                b[c] = sub(b[c], scale(*nt, g));
+            }
+        }
+        for c in 0..n {
+            b[c] = if movable[c] { sub(b[c], scale(sub(x[c], x0[c]), self.reg[c])) } else { [0.0; 3] };
+        }
+        // Block-Jacobi preconditioner: each vertex's own 3x3 block of `A`.
+        let mut blocks = vec![[0.0; 6]; n];
+        for (c, blk) in blocks.iter_mut().enumerate() {
+            *blk = [self.reg[c], 0.0, 0.0, self.reg[c], 0.0, self.reg[c]];
+        }
+        for Row { corners: f, normal: nt, m, .. } in &self.faces {
+            for k in 0..3 {
+                let (blk, w) = (&mut blocks[f[k] as usize], m[k][k]);
+                let [x, y, z] = *nt;
+                for (e, v) in blk.iter_mut().zip([x * x, x * y, x * z, y * y, y * z, z * z]) {
+                    *e += w * v;
+                }
+            }
+        }
+        let inverse: Vec<Option<SymAdjugate>> = blocks
+            .iter()
+            .zip(movable)
+            .map(|(&blk, &m)| {
+                let a = SymAdjugate::of(blk);
+                (m && a.det > 0.0 && blk[0] > 0.0).then_some(a)
+            })
+            .collect();
+        let precondition = |r: &[Vec3], z: &mut [Vec3]| {
+            for ((zc, rc), a) in z.iter_mut().zip(r).zip(&inverse) {
+                *zc = a.map_or([0.0; 3], |a| a.solve(*rc));
+            }
+        };
+        let dotv = |u: &[Vec3], v: &[Vec3]| u.iter().zip(v).map(|(a, b)| dot(*a, *b)).sum::<f64>();
+        let mut d = vec![[0.0; 3]; n];
+        let mut r = b;
+        let mut z = vec![[0.0; 3]; n];
+        precondition(&r, &mut z);
+        let mut p = z.clone();
+        let mut ap = vec![[0.0; 3]; n];
+        let mut rz = dotv(&r, &z);
+        let stop = CG_TOLERANCE * CG_TOLERANCE * rz;
+        for _ in 0..CG_MAX_ITERATIONS {
+            if rz <= stop {
+                break;
+            }
+            self.apply(movable, &p, &mut ap);
+            let pap = dotv(&p, &ap);
+            if pap <= 0.0 {
+                break;
+            }
+            let alpha = rz / pap;
+            for c in 0..n {
+                d[c] = add(d[c], scale(p[c], alpha));
+                r[c] = sub(r[c], scale(ap[c], alpha));
+            }
+            precondition(&r, &mut z);
+            let rz_new = dotv(&r, &z);
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for c in 0..n {
+                p[c] = add(z[c], scale(p[c], beta));
+            }
+        }
+        d
+    }
+}
+
+/// Squared distance from `p` to triangle `t` and the barycentric coordinates of the closest
+/// point [Ericson, Real-Time Collision Detection, 5.1.5].
+fn closest_on_triangle(p: Vec3, [a, b, c]: [Vec3; 3]) -> (f64, [f64; 3]) {
+    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
+    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
+    let bary = if d1 <= 0.0 && d2 <= 0.0 {
+        [1.0, 0.0, 0.0]
+    } else {
+        let bp = sub(p, b);
+        let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+        let cp = sub(p, c);
+        let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+        let vc = d1 * d4 - d3 * d2;
+        let vb = d5 * d2 - d1 * d6;
+        let va = d3 * d6 - d5 * d4;
+        if d3 >= 0.0 && d4 <= d3 {
+            [0.0, 1.0, 0.0]
+        } else if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+            let v = d1 / (d1 - d3);
+            [1.0 - v, v, 0.0]
+        } else if d6 >= 0.0 && d5 <= d6 {
+            [0.0, 0.0, 1.0]
+        } else if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+            let w = d2 / (d2 - d6);
+            [1.0 - w, 0.0, w]
+        } else if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+            let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+            [0.0, 1.0 - w, w]
+        } else {
+            let denom = 1.0 / (va + vb + vc);
+            let (v, w) = (vb * denom, vc * denom);
+            [1.0 - v - w, v, w]
+        }
+    };
+    let q = add(add(scale(a, bary[0]), scale(b, bary[1])), scale(c, bary[2]));
+    let e = sub(p, q);
+    (dot(e, e), bary)
+}
