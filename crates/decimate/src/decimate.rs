@@ -193,9 +193,7 @@ pub fn decimate(
         }
     };
     progress(history.len(), planned);
-    if params.polish {
-        state.polish(mesh, params, &mut history);
-    }
+    let polished_vertices = if params.polish { state.polish(mesh, params, &mut history) } else { 0 };
     let coarse = state.coarse_mesh();
     let report = Report {
         input_faces: n_faces,
@@ -208,6 +206,7 @@ pub fn decimate(
         passes,
         locked_vertices,
         rejected,
+        polished_vertices,
     };
     debug_assert_eq!(report.faces, faces_alive);
     Ok(Decimated { coarse, history, report })
@@ -580,10 +579,10 @@ impl State {
     }
 
     /// Fits the surviving vertices to the input surface (see the `polish` module) and writes
-    /// the new positions into their last collapse records.
-    fn polish(&mut self, mesh: &TriMesh, params: &Params, history: &mut History) {
+    /// the new positions into their last collapse records; returns how many moved.
+    fn polish(&mut self, mesh: &TriMesh, params: &Params, history: &mut History) -> usize {
         if history.is_empty() {
-            return;
+            return 0;
         }
         let n = self.verts.len();
         let (center, diag) = (self.center, self.diag);
@@ -608,19 +607,21 @@ impl State {
             full_faces: mesh.faces(),
             coarse_of: &coarse_of,
             faces: &self.faces,
-            face_alive: &self.face_alive,
+            vertex_alive: &self.vertex_alive,
             faces_of: &faces_of,
             movable: &movable,
             position: &position,
             min_quality: params.min_quality,
         };
-        for (v, p) in crate::polish::polish(&input) {
+        let moved = crate::polish::polish(&input);
+        for &(v, p) in &moved {
             let (v, pos) = (v as usize, p.map(to_grid));
             let out = add(scale(pos, self.diag), self.center);
             self.verts[v].pos = pos;
             self.out[v] = out;
             history.set_kept_after(last[v] as usize, out);
         }
+        moved.len()
     }
 
     /// The surviving vertices and faces in increasing full index.

@@ -75,10 +75,10 @@ pub struct Input<'a> {
     pub full_faces: &'a [[u32; 3]],
     /// For each input vertex, the surviving vertex it was merged into (itself if it survived).
     pub coarse_of: &'a [u32],
-    /// Current faces (full numbering) and which are alive.
+    /// Current faces (full numbering), the surviving vertices, and the (alive) faces around
+    /// each surviving vertex.
     pub faces: &'a [[u32; 3]],
-    pub face_alive: &'a [bool],
-    /// Faces around each vertex (only meaningful for surviving vertices).
+    pub vertex_alive: &'a [bool],
     pub faces_of: &'a dyn Fn(usize) -> &'a [u32],
     /// Which surviving vertices may move, and where each is (normalised frame).
     pub movable: &'a dyn Fn(usize) -> bool,
@@ -93,29 +93,21 @@ pub fn polish(input: &Input) -> Vec<(u32, Vec3)> {
     // Work on the surviving vertices only, numbered compactly in increasing full index.
     let mut local = vec![u32::MAX; input.coarse_of.len()];
     let mut vertices = Vec::new();
-    let mut faces = Vec::new();
-    for (fi, f) in input.faces.iter().enumerate() {
-        if input.face_alive[fi] {
-            for &c in f {
-                if local[c as usize] == u32::MAX {
-                    local[c as usize] = 0;
-                }
-            }
-        }
-    }
     for (v, l) in local.iter_mut().enumerate() {
-        if *l == 0 {
+        if input.vertex_alive[v] {
             *l = vertices.len() as u32;
             vertices.push(v as u32);
         }
     }
-    let mut face_slot = vec![u32::MAX; input.faces.len()];
-    for (fi, f) in input.faces.iter().enumerate() {
-        if input.face_alive[fi] {
-            face_slot[fi] = faces.len() as u32;
-            faces.push(f.map(|c| local[c as usize]));
-        }
-    }
+    // The alive faces, in increasing full index, from the survivors' fans (a few thousand,
+    // against a scan of every input face).
+    let mut alive: Vec<u32> =
+        vertices.iter().flat_map(|&v| (input.faces_of)(v as usize).iter().copied()).collect();
+    alive.sort_unstable();
+    alive.dedup();
+    let faces: Vec<[u32; 3]> =
+        alive.iter().map(|&fi| input.faces[fi as usize].map(|c| local[c as usize])).collect();
+    let face_slot = |fi: u32| alive.binary_search(&fi).map_or(u32::MAX, |s| s as u32);
     let movable: Vec<bool> = vertices.iter().map(|&v| (input.movable)(v as usize)).collect();
     let start: Vec<Vec3> = vertices.iter().map(|&v| (input.position)(v as usize)).collect();
     // The matched input: the centroid of every `stride`-th input face, so that each coarse
@@ -127,10 +119,8 @@ pub fn polish(input: &Input) -> Vec<(u32, Vec3)> {
     for (l, &v) in vertices.iter().enumerate() {
         around_start[l + 1] = around_start[l] + (input.faces_of)(v as usize).len() as u32;
     }
-    let around: Vec<u32> = vertices
-        .iter()
-        .flat_map(|&v| (input.faces_of)(v as usize).iter().map(|&fi| face_slot[fi as usize]))
-        .collect();
+    let around: Vec<u32> =
+        vertices.iter().flat_map(|&v| (input.faces_of)(v as usize).iter().map(|&fi| face_slot(fi))).collect();
     let samples: Vec<Sample> = input
         .full_faces
         .iter()

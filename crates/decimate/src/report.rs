@@ -56,4 +56,6 @@ pub struct Report {
     pub locked_vertices: usize,
     /// Refused candidates per guard.
     pub rejected: Rejections,
+    /// Coarse vertices the final fit to the input moved (`Params::polish`; 0 when off).
+    pub polished_vertices: usize,
 }
