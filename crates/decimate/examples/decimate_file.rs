@@ -12,6 +12,10 @@ use std::time::Instant;
 
 use cubist_decimate::{Params, decimate};
 
+/// The allocator of the `cubist` binary, so that this measures what `cubist decimate` does.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let usage = "usage: decimate_file IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary] [--max-normal-turn-deg D] [--min-quality Q] [--boundary-weight W] [--no-optimal-placement]";
