@@ -28,6 +28,14 @@ fn fixtures() -> Vec<PathBuf> {
     paths
 }
 
+/// The cleaned fixtures with at most `max_faces` faces, with their file names.
+fn fixtures_up_to(max_faces: usize) -> impl Iterator<Item = (String, TriMesh)> {
+    fixtures().into_iter().filter_map(move |path| {
+        let mesh = load_clean(&path);
+        (mesh.n_faces() <= max_faces).then(|| (path.file_name().unwrap().to_string_lossy().to_string(), mesh))
+    })
+}
+
 fn load_clean(path: &Path) -> TriMesh {
     let raw = cubist_io::read_mesh(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     clean(&raw, &CleanParams::default()).mesh
@@ -176,12 +184,7 @@ fn point_triangle_distance(p: [f64; 3], [a, b, c]: [[f64; 3]; 3]) -> f64 {
 
 #[test]
 fn polish_fits_the_coarse_surface_closer_to_the_input() {
-    for path in fixtures() {
-        let name = path.file_name().unwrap().to_string_lossy().to_string();
-        let mesh = load_clean(&path);
-        if mesh.n_faces() > 30_000 {
-            continue;
-        }
+    for (name, mesh) in fixtures_up_to(30_000) {
         let params = Params { target_ratio: Some(0.02), ..Params::default() };
         let polished = run(&mesh, &params);
         let plain = run(&mesh, &Params { polish: false, ..params.clone() });
@@ -191,11 +194,20 @@ fn polish_fits_the_coarse_surface_closer_to_the_input() {
         assert_eq!(pairs(&polished.history), pairs(&plain.history), "{name}");
         // No face turns by more than the polish allows or becomes a new sliver.
         let cos_max = 20f64.to_radians().cos() - 1e-9;
+        let normal = |t: [[f64; 3]; 3]| cross(sub(t[1], t[0]), sub(t[2], t[0]));
+        let quality = |t: [[f64; 3]; 3]| {
+            let e2: f64 = (0..3).map(|k| dot(sub(t[(k + 1) % 3], t[k]), sub(t[(k + 1) % 3], t[k]))).sum();
+            2.0 * 3f64.sqrt() * dot(normal(t), normal(t)).sqrt() / e2
+        };
         for f in 0..plain.coarse.n_faces() {
             let (p, q) = (plain.coarse.face_positions(f), polished.coarse.face_positions(f));
-            let normal = |t: [[f64; 3]; 3]| cross(sub(t[1], t[0]), sub(t[2], t[0]));
             let (n0, n1) = (normal(p), normal(q));
             assert!(dot(n0, n1) >= cos_max * (dot(n0, n0) * dot(n1, n1)).sqrt(), "{name}: face {f} turned");
+            let (q0, q1) = (quality(p), quality(q));
+            assert!(
+                q1 >= params.min_quality * (1.0 - 1e-6) || q1 >= q0 * (1.0 - 1e-6),
+                "{name}: face {f} {q0} -> {q1}"
+            );
         }
         let (d_plain, d_polished) =
             (mean_distance_to(&mesh, &plain.coarse), mean_distance_to(&mesh, &polished.coarse));
@@ -206,12 +218,7 @@ fn polish_fits_the_coarse_surface_closer_to_the_input() {
 
 #[test]
 fn scale_and_thread_count_do_not_change_the_result_and_runs_repeat_exactly() {
-    for path in fixtures() {
-        let name = path.file_name().unwrap().to_string_lossy().to_string();
-        let mesh = load_clean(&path);
-        if mesh.n_faces() > 100_000 {
-            continue;
-        }
+    for (name, mesh) in fixtures_up_to(100_000) {
         let params = Params { target_ratio: Some(0.05), ..Params::default() };
         let base = run(&mesh, &params);
         // The set-up runs on the thread pool: one thread and three must agree with the default.

@@ -139,15 +139,21 @@ fn progress_reaches_the_total() {
     assert_eq!(last, (h.len(), h.len()));
 }
 
-#[test]
-fn refinement_runs_warm_started_full_resolution_iterations() {
+/// An icosphere decimated to 200 faces, and its coarse mesh's stylized positions.
+fn stylized_sphere() -> (TriMesh, History, TriMesh, Vec<[f64; 3]>) {
     let full = shapes::icosphere(3);
     let h = decimate(&full, 200);
     let coarse = h.coarse_mesh(&full).unwrap();
     let styl = cubist_stylize::stylize(&coarse, &cubist_stylize::Params::default()).unwrap();
-    let plain = upsample(&h, &coarse, &styl.positions, &Params::default(), &mut |_, _| {}).unwrap();
+    (full, h, coarse, styl.positions)
+}
+
+#[test]
+fn refinement_runs_warm_started_full_resolution_iterations() {
+    let (full, h, coarse, styled) = stylized_sphere();
+    let plain = upsample(&h, &coarse, &styled, &Params::default(), &mut |_, _| {}).unwrap();
     let params = Params { refine_iterations: 2, ..Params::default() };
-    let refined = upsample(&h, &coarse, &styl.positions, &params, &mut |_, _| {}).unwrap();
+    let refined = upsample(&h, &coarse, &styled, &params, &mut |_, _| {}).unwrap();
     assert_eq!(plain.report.refine_iterations, 0);
     assert!((1..=2).contains(&refined.report.refine_iterations), "{:?}", refined.report);
     assert_eq!(refined.faces, full.faces());
@@ -157,13 +163,10 @@ fn refinement_runs_warm_started_full_resolution_iterations() {
 
 #[test]
 fn refinement_stops_at_its_tolerance() {
-    let full = shapes::icosphere(3);
-    let h = decimate(&full, 200);
-    let coarse = h.coarse_mesh(&full).unwrap();
-    let styl = cubist_stylize::stylize(&coarse, &cubist_stylize::Params::default()).unwrap();
+    let (_, h, coarse, styled) = stylized_sphere();
     let iterations = |refine_tolerance: f64| {
         let params = Params { refine_iterations: 2000, refine_tolerance, ..Params::default() };
-        upsample(&h, &coarse, &styl.positions, &params, &mut |_, _| {}).unwrap().report.refine_iterations
+        upsample(&h, &coarse, &styled, &params, &mut |_, _| {}).unwrap().report.refine_iterations
     };
     let (loose, default, tight) =
         (iterations(1e-2), iterations(Params::default().refine_tolerance), iterations(2e-5));
