@@ -32,7 +32,8 @@ fn fixtures() -> Vec<PathBuf> {
 fn fixtures_up_to(max_faces: usize) -> impl Iterator<Item = (String, TriMesh)> {
     fixtures().into_iter().filter_map(move |path| {
         let mesh = load_clean(&path);
-        (mesh.n_faces() <= max_faces).then(|| (path.file_name().unwrap().to_string_lossy().to_string(), mesh))
+        (mesh.n_faces() <= max_faces)
+            .then(|| (path.file_name().expect("a fixture file").to_string_lossy().to_string(), mesh))
     })
 }
 
