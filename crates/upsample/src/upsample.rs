@@ -79,7 +79,10 @@ pub struct Report {
 /// `coarse_rest` is the coarse mesh as the history left it (vertices and faces in the order of
 /// [`History::coarse_vertices`] and [`History::coarse_faces`], i.e. `history.coarse_mesh(full)`)
 /// and `coarse_deformed` its deformed positions in the same vertex order. `progress(done,
-/// total)` is called every few thousand splits.
+/// total)` is called every few thousand splits with `total` the number of splits; with a
+/// refinement, `total` also counts its `refine_iterations` and `done` the iterations made,
+/// one call per iteration, and a last call reports `done == total` with the iterations the
+/// refinement actually took.
 ///
 /// # Errors
 /// [`Error::History`] for an inconsistent history, [`Error::CountMismatch`] when the coarse
@@ -119,9 +122,14 @@ pub fn upsample(
             reldv_tolerance: params.refine_tolerance,
             ..params.refine_stylize.clone()
         };
-        let refined = cubist_stylize::Stylizer::new(&full_rest, &stylize)?
-            .run(Some(&positions), &mut |_| std::ops::ControlFlow::Continue(()))?;
+        let splits = report.n_splits;
+        let refined =
+            cubist_stylize::Stylizer::new(&full_rest, &stylize)?.run(Some(&positions), &mut |info| {
+                progress(splits + info.iteration, splits + params.refine_iterations);
+                std::ops::ControlFlow::Continue(())
+            })?;
         report.refine_iterations = refined.report.iterations;
+        progress(splits + report.refine_iterations, splits + report.refine_iterations);
         positions = refined.positions;
     }
     Ok(Upsampled { positions, faces, report })

@@ -153,7 +153,12 @@ fn refinement_runs_warm_started_full_resolution_iterations() {
     let (full, h, coarse, styled) = stylized_sphere();
     let plain = upsample(&h, &coarse, &styled, &Params::default(), &mut |_, _| {}).unwrap();
     let params = Params { refine_iterations: 2, ..Params::default() };
-    let refined = upsample(&h, &coarse, &styled, &params, &mut |_, _| {}).unwrap();
+    let mut calls = Vec::new();
+    let refined = upsample(&h, &coarse, &styled, &params, &mut |d, t| calls.push((d, t))).unwrap();
+    // The refinement's iterations follow the splits on the same bar, which ends full.
+    let done = h.len() + refined.report.refine_iterations;
+    assert_eq!(calls.last(), Some(&(done, done)));
+    assert!(calls.iter().any(|&(d, t)| d > h.len() && t == h.len() + 2), "{calls:?}");
     assert_eq!(plain.report.refine_iterations, 0);
     assert!((1..=2).contains(&refined.report.refine_iterations), "{:?}", refined.report);
     assert_eq!(refined.faces, full.faces());
