@@ -126,8 +126,7 @@ struct State {
     optimal_placement: bool,
     face_check: FaceCheck,
     max_error2: f64,
-    diag: f64,
-    center: Vec3,
+    frame: Frame,
     // Scratch, reused by every collapse.
     neighbours: Vec<u32>,
     fan: Vec<u32>,
@@ -229,16 +228,40 @@ fn to_grid(x: f64) -> f64 {
     (x / FRAME_GRID).round() * FRAME_GRID
 }
 
+/// The normalised frame (see the module doc): the bounding box's centre and diagonal.
+#[derive(Debug, Clone, Copy)]
+struct Frame {
+    center: Vec3,
+    diag: f64,
+}
+
+impl Frame {
+    fn of(mesh: &TriMesh) -> Self {
+        match Aabb::of(mesh.positions()) {
+            Some(b) if b.diagonal() > 0.0 => Self { center: b.center(), diag: b.diagonal() },
+            _ => Self { center: [0.0; 3], diag: 1.0 },
+        }
+    }
+
+    /// A position in the input's units, in the frame, on its grid.
+    #[inline]
+    fn to_frame(self, p: Vec3) -> Vec3 {
+        scale(sub(p, self.center), 1.0 / self.diag).map(to_grid)
+    }
+
+    /// A position in the frame, in the input's units.
+    #[inline]
+    fn to_input(self, p: Vec3) -> Vec3 {
+        add(scale(p, self.diag), self.center)
+    }
+}
+
 impl State {
     fn new(mesh: &TriMesh, params: &Params) -> Self {
         let n = mesh.n_vertices();
         let faces = mesh.faces().to_vec();
-        let (center, diag) = match Aabb::of(mesh.positions()) {
-            Some(b) if b.diagonal() > 0.0 => (b.center(), b.diagonal()),
-            _ => ([0.0; 3], 1.0),
-        };
-        let pos: Vec<Vec3> =
-            mesh.positions().par_iter().map(|&p| scale(sub(p, center), 1.0 / diag).map(to_grid)).collect();
+        let frame = Frame::of(mesh);
+        let pos: Vec<Vec3> = mesh.positions().par_iter().map(|&p| frame.to_frame(p)).collect();
 
         // Faces with a repeated corner have no edges to collapse; they are kept as they are and
         // their corners locked.
@@ -317,8 +340,7 @@ impl State {
             optimal_placement: params.optimal_placement,
             face_check: FaceCheck { cos_max_turn: turn, min_quality: params.min_quality },
             max_error2: params.max_error_rel.map_or(f64::INFINITY, |e| e * e),
-            diag,
-            center,
+            frame,
             neighbours: Vec::new(),
             fan: Vec::new(),
             removed_faces: Vec::new(),
@@ -535,7 +557,7 @@ impl State {
             Placement::A => self.out[a],
             Placement::B => self.out[b],
             Placement::Mid => scale(add(self.out[a], self.out[b]), 0.5),
-            Placement::Optimal(p) => add(scale(p, self.diag), self.center),
+            Placement::Optimal(p) => self.frame.to_input(p),
         };
         let error = if plan.quadric.weight > 0.0 { plan.cost / plan.quadric.weight } else { 0.0 };
         let record = Collapse {
@@ -585,8 +607,8 @@ impl State {
             return 0;
         }
         let n = self.verts.len();
-        let (center, diag) = (self.center, self.diag);
-        let to_frame = move |p: Vec3| scale(sub(p, center), 1.0 / diag).map(to_grid);
+        let frame = self.frame;
+        let to_frame = move |p: Vec3| frame.to_frame(p);
         // Backwards through the history: the first record keeping a vertex is its last, and
         // a removed vertex goes where its keeper goes in the end.
         let mut coarse_of: Vec<u32> = (0..n as u32).collect();
@@ -611,12 +633,15 @@ impl State {
             faces_of: &faces_of,
             movable: &movable,
             position: &position,
-            min_quality: params.min_quality,
+            check: FaceCheck {
+                cos_max_turn: crate::polish::MAX_TURN_DEG.to_radians().cos(),
+                min_quality: params.min_quality,
+            },
         };
         let moved = crate::polish::polish(&input);
         for &(v, p) in &moved {
             let (v, pos) = (v as usize, p.map(to_grid));
-            let out = add(scale(pos, self.diag), self.center);
+            let out = self.frame.to_input(pos);
             self.verts[v].pos = pos;
             self.out[v] = out;
             history.set_kept_after(last[v] as usize, out);

@@ -18,9 +18,9 @@
 //!
 //! One round: match, then a block-Jacobi preconditioned conjugate-gradient solve (15-18
 //! iterations on igea-loop-1m; sequential sums, so the bits do not depend on the thread
-//! count). A move that turns one of its faces by more than [`MAX_TURN_DEG`] or drops a face's
-//! quality below the decimator's `min_quality` (when it was above) is undone for the face's
-//! corners, until no face complains. Two rounds (matching again from the fitted positions)
+//! count). A move that fails the decimator's own face guard (`guards::FaceCheck`) with a turn
+//! limit of [`MAX_TURN_DEG`] and its `min_quality` is undone for the face's corners, until no
+//! face complains. Two rounds (matching again from the fitted positions)
 //! with 32 samples per coarse face gave rocker-arm at 1 % 0.2080 / 1.28 % (mean / max, below)
 //! against this one's 0.2147 / 1.54 %, for 140 ms instead of 40 on igea-loop-1m to 5000
 //! faces.
@@ -36,18 +36,20 @@
 
 use cubist_mesh::math::{SymAdjugate, Vec3, add, cross, dot, norm, normalized, scale, sub};
 
+use crate::guards::FaceCheck;
+
 /// Weight of the pull towards the quadric positions, relative to each vertex's share of the
 /// matched input.
 const MU: f64 = 0.1;
 
-/// Input vertices matched per coarse face, at most (a stride over the input's vertices).
+/// Input faces sampled per coarse face, at most (a stride over the input's faces) ...
 const SAMPLES_PER_FACE: usize = 8;
 
 /// ... but at least this many (all of a smaller input's faces).
 const MIN_SAMPLES: usize = 50_000;
 
-/// One matched input vertex: position (normalised frame), weight, and the range of its
-/// candidate faces in the `around` list.
+/// One sample of the input, an input face's centroid: position (normalised frame), weight
+/// (the face's area), and the range of its candidate faces in the `around` list.
 #[derive(Clone, Copy)]
 struct Sample {
     p: Vec3,
@@ -59,9 +61,6 @@ struct Sample {
 /// factor, or after `CG_MAX_ITERATIONS`.
 const CG_TOLERANCE: f64 = 1e-6;
 const CG_MAX_ITERATIONS: usize = 100;
-
-/// Matching rounds.
-const ROUNDS: usize = 1;
 
 /// A polished vertex whose faces turn by more than this (degrees) goes back.
 pub const MAX_TURN_DEG: f64 = 20.0;
@@ -83,12 +82,14 @@ pub struct Input<'a> {
     /// Which surviving vertices may move, and where each is (normalised frame).
     pub movable: &'a dyn Fn(usize) -> bool,
     pub position: &'a dyn Fn(usize) -> Vec3,
-    /// `min_quality` of the decimation.
-    pub min_quality: f64,
+    /// The guard each moved face must pass: [`MAX_TURN_DEG`] and the decimation's
+    /// `min_quality`.
+    pub check: FaceCheck,
 }
 
-/// New positions for the movable surviving vertices, starting from `x0` (normalised frame,
-/// full numbering): `(vertex, position)` for each vertex that moved, in increasing order.
+/// New positions for the movable surviving vertices, starting from `position` (normalised
+/// frame, full numbering): `(vertex, position)` for each vertex that moved, in increasing
+/// order.
 pub fn polish(input: &Input) -> Vec<(u32, Vec3)> {
     // Work on the surviving vertices only, numbered compactly in increasing full index.
     let mut local = vec![u32::MAX; input.coarse_of.len()];
@@ -136,58 +137,37 @@ pub fn polish(input: &Input) -> Vec<(u32, Vec3)> {
             })
         })
         .collect();
-    let mut x = start.clone();
-    let cos_max = MAX_TURN_DEG.to_radians().cos();
-    for _ in 0..ROUNDS {
-        let system = System::assemble(&samples, &around, &faces, &x);
-        let mut delta = system.solve(&movable, &x, &start);
-        // Refuse moves that turn or squash a face; repeat until no face complains.
-        loop {
-            let mut reverted = false;
-            for f in &faces {
-                if f.iter().all(|&c| delta[c as usize] == [0.0; 3]) {
-                    continue;
-                }
-                let before = f.map(|c| x[c as usize]);
-                let after = f.map(|c| add(x[c as usize], delta[c as usize]));
-                if !acceptable(before, after, cos_max, input.min_quality) {
-                    for &c in f {
-                        if delta[c as usize] != [0.0; 3] {
-                            delta[c as usize] = [0.0; 3];
-                            reverted = true;
-                        }
+    let system = System::assemble(&samples, &around, &faces, &start);
+    let mut delta = system.solve(&movable, &start);
+    // Refuse moves that turn or squash a face; repeat until no face complains.
+    loop {
+        let mut reverted = false;
+        for f in &faces {
+            if f.iter().all(|&c| delta[c as usize] == [0.0; 3]) {
+                continue;
+            }
+            let before = f.map(|c| start[c as usize]);
+            let after = f.map(|c| add(start[c as usize], delta[c as usize]));
+            if input.check.check(before, after).is_err() {
+                for &c in f {
+                    if delta[c as usize] != [0.0; 3] {
+                        delta[c as usize] = [0.0; 3];
+                        reverted = true;
                     }
                 }
             }
-            if !reverted {
-                break;
-            }
         }
-        for (xv, dv) in x.iter_mut().zip(&delta) {
-            *xv = add(*xv, *dv);
+        if !reverted {
+            break;
         }
     }
+    let x: Vec<Vec3> = start.iter().zip(&delta).map(|(&p, &d)| add(p, d)).collect();
     vertices
         .iter()
         .zip(x.iter().zip(&start))
         .filter(|(_, (a, b))| a != b)
         .map(|(&v, (a, _))| (v, *a))
         .collect()
-}
-
-fn acceptable(before: [Vec3; 3], after: [Vec3; 3], cos_max: f64, min_quality: f64) -> bool {
-    let normal = |p: [Vec3; 3]| cross(sub(p[1], p[0]), sub(p[2], p[0]));
-    let (nb, na) = (normal(before), normal(after));
-    let (lb, la) = (norm(nb), norm(na));
-    if la <= 0.0 || lb <= 0.0 || dot(nb, na) < cos_max * lb * la {
-        return false;
-    }
-    let quality = |p: [Vec3; 3], l: f64| {
-        let e2: f64 = (0..3).map(|k| dot(sub(p[(k + 1) % 3], p[k]), sub(p[(k + 1) % 3], p[k]))).sum();
-        if e2 > 0.0 { 2.0 * 3f64.sqrt() * l / e2 } else { 0.0 }
-    };
-    let (qb, qa) = (quality(before, lb), quality(after, la));
-    qa >= min_quality || qa >= qb
 }
 
 /// One coarse face's share of `E`.
@@ -262,8 +242,9 @@ impl System {
         }
     }
 
-    /// The step `delta` from `x` minimising `E` (conjugate gradients; fixed vertices stay).
-    fn solve(&self, movable: &[bool], x: &[Vec3], x0: &[Vec3]) -> Vec<Vec3> {
+    /// The step `delta` from the quadric positions `x` (so `x = x0`, and the regulariser has
+    /// no gradient there) minimising `E` (conjugate gradients; fixed vertices stay).
+    fn solve(&self, movable: &[bool], x: &[Vec3]) -> Vec<Vec3> {
         let n = x.len();
         // b = -grad E at delta = 0.
         let mut b = vec![[0.0; 3]; n];
@@ -275,8 +256,10 @@ impl System {
                 b[c] = sub(b[c], scale(*nt, g));
             }
         }
-        for c in 0..n {
-            b[c] = if movable[c] { sub(b[c], scale(sub(x[c], x0[c]), self.reg[c])) } else { [0.0; 3] };
+        for (bc, &m) in b.iter_mut().zip(movable) {
+            if !m {
+                *bc = [0.0; 3];
+            }
         }
         // Block-Jacobi preconditioner: each vertex's own 3x3 block of `A`.
         let mut blocks = vec![[0.0; 6]; n];
