@@ -55,7 +55,8 @@ pub struct Params {
     /// accumulated planes is least, the fit moves it to bring the coarse *faces* closest to
     /// the input, which is what the Hausdorff distance measures. Default `true`: on the shared
     /// meshes at 2 % of the faces it lowers the mean distance from the input to the coarse
-    /// surface by 20-35 %, and on igea-loop-1m to 5000 faces it costs about 40 ms (2 %).
+    /// surface by 20-35 %, and on igea-loop-1m to 5000 faces it costs 1-2 % (min 1.751 s
+    /// against 1.737 s without, alternated).
     ///
     /// The fitted position goes into each vertex's last collapse record, so replaying the
     /// history still gives the coarse mesh exactly. The guards (normal turn, slivers) were
