@@ -3,12 +3,13 @@
 
 For each case (mesh, target) this runs
 
-* cubist: the binary given by --cubist, called as `BIN IN OUT --faces N`, which prints one JSON
-  line with `decimate_seconds` (and `decimate_cpu_seconds`): the time of the decimation call
-  alone, history recording included. The default is the example
-  `cargo build --release -p cubist-decimate --example decimate_file`; `cubist decimate` prints
-  the same line;
-* fast-simplification's `simplify` (timed around the call);
+* cubist: the binary given by --cubist, called as `BIN IN OUT --faces N --repeat 2`, which
+  prints one JSON line with `decimate_seconds` (and `decimate_cpu_seconds`), the time of the
+  decimation call alone, history recording included, and `warm_seconds`, the same for a second
+  call in the same process. The default is the example
+  `cargo build --release -p cubist-decimate --example decimate_file`;
+* fast-simplification's `simplify`, timed around the call, in a fresh Python process for each
+  case, twice in that process;
 * pymeshlab's `meshing_decimation_quadric_edge_collapse` with every option passed explicitly
   (pymeshlab keeps options from an earlier call in the same process), at its defaults;
 
@@ -17,6 +18,14 @@ ways (mean and max, percent of the input's bounding-box diagonal, measured with 
 `get_hausdorff_distance`), non-manifold edges and vertices, boundary edges and
 self-intersecting faces. Every method gets the same input: the mesh with unreferenced vertices
 removed (the bunny has 1,113).
+
+Two times for the two fast methods, because on this machine (a virtual machine that zeroes
+fresh pages slowly) the first call of a process spends a quarter of its time on the first
+touch of the memory it allocates: "cold" is the first call in a fresh process (what one
+command-line run costs), "warm" the second call in the same process (what a process that
+decimates many meshes pays per mesh, and closer to the algorithms' own cost). Each method is
+compared with the other in the same state; mixing them (a fresh cubist process against
+fast-simplification called a second time) misstates the ratio by up to 1.5x.
 
 Set-up (from the repository root):
     python3 -m venv .venv && .venv/bin/pip install -r scripts/requirements.txt
@@ -113,24 +122,30 @@ def run_case(spec, cubist, work):
 
     # cubist
     out = work / f"{stem}-cubist.ply"
-    proc = subprocess.run([cubist, str(src), str(out), "--faces", str(faces)], capture_output=True, text=True)
+    cmd = [cubist, str(src), str(out), "--faces", str(faces), "--repeat", "2"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         sys.exit(f"cubist failed on {src}: {proc.stderr}")
     line = json.loads(proc.stdout.strip().splitlines()[-1])
-    rows.append(("cubist", line["decimate_seconds"], line.get("decimate_cpu_seconds"), out))
+    rows.append(("cubist", line["decimate_seconds"], line.get("warm_seconds"), line.get("decimate_cpu_seconds"), out))
 
-    # fast-simplification
+    # fast-simplification, in a process of its own (see the module doc)
     m = ms.current_mesh()
-    points = np.ascontiguousarray(m.vertex_matrix(), dtype=np.float64)
-    tris = np.ascontiguousarray(m.face_matrix(), dtype=np.int64)
-    t, c = time.perf_counter(), time.process_time()
-    p_out, f_out = fast_simplification.simplify(points, tris, target_count=faces)
-    wall, cpu = time.perf_counter() - t, time.process_time() - c
+    arrays = work / f"{mesh_path.stem}-input.npz"
+    if not arrays.exists():
+        np.savez(arrays, points=m.vertex_matrix(), tris=m.face_matrix())
+    result = work / f"{stem}-fast-simplification.npz"
+    cmd = [sys.executable, __file__, "--fs-worker", str(arrays), str(faces), str(result)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        sys.exit(f"fast-simplification failed on {src}: {proc.stderr}")
+    times = json.loads(proc.stdout.strip().splitlines()[-1])
+    simplified = np.load(result)
     out = work / f"{stem}-fast-simplification.ply"
     fs = pymeshlab.MeshSet()
-    fs.add_mesh(pymeshlab.Mesh(vertex_matrix=p_out, face_matrix=f_out))
+    fs.add_mesh(pymeshlab.Mesh(vertex_matrix=simplified["points"], face_matrix=simplified["tris"]))
     fs.save_current_mesh(str(out), binary=True)
-    rows.append(("fast-simplification", wall, cpu, out))
+    rows.append(("fast-simplification", times["cold"], times["warm"], times["cold_cpu"], out))
 
     # pymeshlab
     pm = load(src)
@@ -139,17 +154,31 @@ def run_case(spec, cubist, work):
     wall, cpu = time.perf_counter() - t, time.process_time() - c
     out = work / f"{stem}-pymeshlab.ply"
     pm.save_current_mesh(str(out), binary=True)
-    rows.append(("pymeshlab", wall, cpu, out))
+    rows.append(("pymeshlab", wall, None, cpu, out))
 
     inp = quality(src)
     results = []
-    for name, wall, cpu, path in rows:
+    for name, wall, warm, cpu, path in rows:
         loaded = load(path)
         got = loaded.current_mesh().face_number()
         (fm, fx), (cm, cx) = hausdorff(src, path, max(n_faces, 100_000))
         q = quality(path)
-        results.append((name, wall, cpu, got, fm, fx, cm, cx, q))
+        results.append((name, wall, warm, cpu, got, fm, fx, cm, cx, q))
     return mesh_path.name, n_faces, faces, inp, results
+
+
+def fs_worker(arrays, faces, result):
+    """fast-simplification called twice in this fresh process; prints both times as JSON."""
+    data = np.load(arrays)
+    points = np.ascontiguousarray(data["points"], dtype=np.float64)
+    tris = np.ascontiguousarray(data["tris"], dtype=np.int64)
+    times = []
+    for _ in range(2):
+        t, c = time.perf_counter(), time.process_time()
+        p_out, f_out = fast_simplification.simplify(points, tris, target_count=faces)
+        times.append((time.perf_counter() - t, time.process_time() - c))
+    np.savez(result, points=p_out, tris=f_out)
+    print(json.dumps({"cold": times[0][0], "cold_cpu": times[0][1], "warm": times[1][0]}))
 
 
 def main():
@@ -157,13 +186,18 @@ def main():
     ap.add_argument("--cubist", default=default_cubist(), help="binary taking IN OUT --faces N (default: %(default)s)")
     ap.add_argument("--case", action="append", help="MESH:FACES or MESH:PERCENT%% (repeatable)")
     ap.add_argument("--work", help="directory for the outputs (default: a temporary one)")
+    ap.add_argument("--fs-worker", nargs=3, metavar=("ARRAYS", "FACES", "RESULT"), help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.fs_worker:
+        arrays, faces, result = args.fs_worker
+        fs_worker(arrays, int(faces), result)
+        return
     cases = args.case or DEFAULT_CASES
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(args.work) if args.work else Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
         header = (
-            f"{'mesh':<20} {'target':>7} {'method':<20} {'wall s':>7} {'cpu s':>6} {'faces':>6} "
+            f"{'mesh':<20} {'target':>7} {'method':<20} {'cold s':>7} {'warm s':>7} {'cpu s':>6} {'faces':>6} "
             f"{'full->coarse mean/max %':>24} {'coarse->full mean/max %':>24} "
             f"{'nm edges':>8} {'nm verts':>8} {'bnd edges':>9} {'self-int':>8}"
         )
@@ -172,16 +206,21 @@ def main():
         for spec in cases:
             name, n_faces, faces, inp, results = run_case(spec, args.cubist, work)
             print(
-                f"{name:<20} {faces:>7} {'(input)':<20} {'':>7} {'':>6} {n_faces:>6} {'':>24} {'':>24} "
+                f"{name:<20} {faces:>7} {'(input)':<20} {'':>7} {'':>7} {'':>6} {n_faces:>6} {'':>24} {'':>24} "
                 f"{inp['nm_edges']:>8} {inp['nm_vertices']:>8} {inp['boundary_edges']:>9} {inp['self_intersecting']:>8}"
             )
-            for method, wall, cpu, got, fm, fx, cm, cx, q in results:
+            for method, wall, warm, cpu, got, fm, fx, cm, cx, q in results:
                 cpu_s = f"{cpu:6.2f}" if cpu is not None else f"{'':>6}"
+                warm_s = f"{warm:7.3f}" if warm is not None else f"{'':>7}"
                 print(
-                    f"{'':<20} {'':>7} {method:<20} {wall:7.3f} {cpu_s} {got:>6} "
+                    f"{'':<20} {'':>7} {method:<20} {wall:7.3f} {warm_s} {cpu_s} {got:>6} "
                     f"{fm:>11.4f} / {fx:<10.4f} {cm:>11.4f} / {cx:<10.4f} "
                     f"{q['nm_edges']:>8} {q['nm_vertices']:>8} {q['boundary_edges']:>9} {q['self_intersecting']:>8}"
                 )
+            by = {r[0]: r for r in results}
+            (_, c_cold, c_warm, *_), (_, f_cold, f_warm, *_) = by["cubist"], by["fast-simplification"]
+            warm_ratio = f", warm {c_warm / f_warm:.2f}" if c_warm is not None else ""
+            print(f"{'':<20} {'':>7} cubist / fast-simplification time: cold {c_cold / f_cold:.2f}{warm_ratio}")
             sys.stdout.flush()
 
 

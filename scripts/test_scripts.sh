@@ -15,9 +15,13 @@ cargo build --release --locked -p cubist-decimate --example decimate_file
 out=$(.venv/bin/python scripts/compare_decimation.py --case data/pebble.ply:2000)
 echo "$out"
 for method in cubist fast-simplification pymeshlab; do
-    if ! grep -q "$method" <<<"$out"; then
+    if ! grep -qE "^ +$method +[0-9]" <<<"$out"; then
         echo "compare_decimation.py printed no row for $method" >&2
         exit 1
     fi
 done
+if ! grep -qE "time: cold [0-9.]+, warm [0-9.]+" <<<"$out"; then
+    echo "compare_decimation.py printed no cold and warm time ratio" >&2
+    exit 1
+fi
 echo "scripts: 1 passed, 0 failed"

@@ -2,8 +2,14 @@
 //! one JSON line with the time of the decimation call alone and the report:
 //!
 //! ```text
-//! cargo run --release -p cubist-decimate --example decimate_file -- IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary]
+//! cargo run --release -p cubist-decimate --example decimate_file -- IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary] [--repeat N]
 //! ```
+//!
+//! `--repeat N` decimates N times in the same process and adds `warm_seconds`, the last call's
+//! time: the first call of a process pays for the first touch of every page it allocates
+//! (about a quarter of its time on this machine's virtual machine, where zeroing fresh pages
+//! is slow), later calls reuse pages the allocator already has. A library user decimating
+//! many meshes in one process sees the warm time, a command-line user the first.
 //!
 //! `scripts/compare_decimation.py` runs this; `cubist decimate` prints the same line.
 
@@ -18,11 +24,12 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let usage = "usage: decimate_file IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary] [--max-normal-turn-deg D] [--min-quality Q] [--boundary-weight W] [--no-optimal-placement]";
+    let usage = "usage: decimate_file IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary] [--max-normal-turn-deg D] [--min-quality Q] [--boundary-weight W] [--no-optimal-placement] [--no-polish] [--repeat N]";
     let input = PathBuf::from(args.next().ok_or(usage)?);
     let output = PathBuf::from(args.next().ok_or(usage)?);
     let mut params = Params::default();
     let mut history_path = None;
+    let mut repeat = 1usize;
     while let Some(flag) = args.next() {
         let mut value = || args.next().ok_or(format!("{flag} needs a value"));
         match flag.as_str() {
@@ -36,21 +43,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--boundary-weight" => params.boundary_weight = value()?.parse()?,
             "--no-optimal-placement" => params.optimal_placement = false,
             "--no-polish" => params.polish = false,
+            "--repeat" => repeat = value()?.parse()?,
             _ => return Err(format!("unknown argument {flag}\n{usage}").into()),
         }
     }
     let mesh = cubist_io::read_mesh(&input)?;
     let (start, cpu_start) = (Instant::now(), cpu_seconds());
-    let out = decimate(&mesh, &params, &mut |_, _| {})?;
+    let mut out = decimate(&mesh, &params, &mut |_, _| {})?;
     let seconds = start.elapsed().as_secs_f64();
     let cpu = cpu_seconds().zip(cpu_start).map(|(b, a)| b - a);
+    let mut warm = None;
+    for _ in 1..repeat.max(1) {
+        drop(out);
+        let start = Instant::now();
+        out = decimate(&mesh, &params, &mut |_, _| {})?;
+        warm = Some(start.elapsed().as_secs_f64());
+    }
     cubist_io::write_mesh(&output, &out.coarse, &cubist_io::WriteOptions::default())?;
     if let Some(path) = history_path {
         let file = std::io::BufWriter::new(std::fs::File::create(&path)?);
         out.history.write_to(file)?;
     }
-    let line =
-        serde_json::json!({ "decimate_seconds": seconds, "decimate_cpu_seconds": cpu, "report": out.report });
+    let line = serde_json::json!({
+        "decimate_seconds": seconds,
+        "decimate_cpu_seconds": cpu,
+        "warm_seconds": warm,
+        "report": out.report,
+    });
     println!("{line}");
     Ok(())
 }

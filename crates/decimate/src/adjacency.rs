@@ -24,6 +24,8 @@ struct Slot {
 pub struct Adjacency {
     slots: Vec<Slot>,
     pool: Vec<u32>,
+    /// The low byte of each vertex's version stamp, see [`Adjacency::version_low`].
+    low: Vec<u8>,
 }
 
 impl Adjacency {
@@ -56,7 +58,7 @@ impl Adjacency {
                 }
             }
         }
-        Self { slots, pool }
+        Self { low: vec![0; slots.len()], slots, pool }
     }
 
     /// The faces around `vi`.
@@ -78,10 +80,21 @@ impl Adjacency {
         self.slots[vi].version
     }
 
+    /// The low byte of `vi`'s version stamp, from an array of one byte per vertex (half a
+    /// megabyte on igea-loop-1m, where the slots take 8.6 MB): a filter for the queue's
+    /// staleness test that mostly hits in cache. Equal low bytes do not prove a stamp
+    /// unchanged (256 changes wrap it), different ones prove it changed; see
+    /// [`crate::queue::Queue::pop`].
+    #[inline]
+    pub fn version_low(&self, vi: usize) -> u8 {
+        self.low[vi]
+    }
+
     /// Marks `vi` as changed.
     #[inline]
     pub fn bump_version(&mut self, vi: usize) {
         self.slots[vi].version = self.slots[vi].version.wrapping_add(1);
+        self.low[vi] = self.slots[vi].version as u8;
     }
 
     /// Number of faces around `vi`.
@@ -150,5 +163,15 @@ mod tests {
         assert_eq!(adj.degree(4), 0);
         adj.merge(0, 1, &[0]);
         assert_eq!(adj.faces_of(0), &[1, 3]);
+    }
+
+    #[test]
+    fn low_bytes_follow_the_version_stamps() {
+        let mut adj = Adjacency::new(2, &[[0, 1, 1]], |_| false);
+        for _ in 0..300 {
+            adj.bump_version(1);
+        }
+        assert_eq!((adj.version(1), adj.version_low(1)), (300, 44));
+        assert_eq!((adj.version(0), adj.version_low(0)), (0, 0));
     }
 }

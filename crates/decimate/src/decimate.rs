@@ -172,7 +172,7 @@ pub fn decimate(
         let mut queue = state.initial_queue();
         let before = history.len();
         while faces_alive > target {
-            let Some(c) = queue.pop(|c| state.is_current(c)) else { break };
+            let Some(c) = queue.pop(|c| state.may_be_current(c), |c| state.is_current(c)) else { break };
             match state.evaluate(c.a(), c.b()) {
                 Ok((kept, removed, plan)) => {
                     faces_alive -= state.collapse(kept, removed, &plan, &mut history);
@@ -384,6 +384,14 @@ impl State {
         let plan = self.plan(a, b)?;
         let stamp = self.adj.version(a as usize).wrapping_add(self.adj.version(b as usize));
         Some(Candidate::new(plan.cost, a, b, stamp))
+    }
+
+    /// `false` when a candidate is out of date for sure: [`State::is_current`] on the stamps'
+    /// low bytes, which mostly hit in cache.
+    #[inline]
+    fn may_be_current(&self, c: &Candidate) -> bool {
+        let low = self.adj.version_low(c.a() as usize).wrapping_add(self.adj.version_low(c.b() as usize));
+        low == c.stamp() as u8
     }
 
     /// Whether a popped candidate still describes the current mesh.

@@ -136,22 +136,38 @@ impl Queue {
     }
 
     /// Removes and returns the cheapest candidate that `is_current` accepts, dropping the
-    /// outdated ones on the way.
+    /// outdated ones on the way. `may_be_current` is a cheaper, conservative form of the same
+    /// test (it may accept an outdated candidate, never reject a current one): the refills
+    /// filter with it alone and a popped candidate must pass both, so the candidates returned
+    /// and their order are those of `is_current` alone, as long as no outdated candidate that
+    /// the filter lets through is the cheapest of a refilled bucket (it then only sets the
+    /// bucket boundaries, see [`Queue::refill`]).
+    ///
+    /// The decimator's filter compares the low bytes of the version stamps, one byte per
+    /// vertex in an array that stays in cache, where the full test reads two 16-byte slots
+    /// from an 8.6 MB array on igea-loop-1m: simulated misses of a 1 MB last-level cache
+    /// (`valgrind --tool=cachegrind --LL=1048576,16,64`) went from 50.6 to 44.1 million reads,
+    /// the refills' staleness tests from 9.9 to 1.6 million, with the output byte for byte the
+    /// same.
     #[inline]
-    pub fn pop(&mut self, is_current: impl Fn(&Candidate) -> bool) -> Option<Candidate> {
+    pub fn pop(
+        &mut self,
+        may_be_current: impl Fn(&Candidate) -> bool,
+        is_current: impl Fn(&Candidate) -> bool,
+    ) -> Option<Candidate> {
         loop {
             if self.buckets[0].is_empty() {
-                self.refill(&is_current)?;
+                self.refill(&may_be_current)?;
             }
             let c = self.buckets[0].pop()?;
-            if is_current(&c) {
+            if may_be_current(&c) && is_current(&c) {
                 return Some(c);
             }
         }
     }
 
-    /// Moves the lowest non-empty bucket down, so that its cheapest current candidate lands in
-    /// bucket 0; the outdated candidates of that bucket are dropped.
+    /// Moves the lowest non-empty bucket down, so that its cheapest candidate that
+    /// `may_be_current` accepts lands in bucket 0; the candidates it rejects are dropped.
     ///
     /// Nine in ten candidates go out of date before they are popped (on the million-face mesh,
     /// 4.8 of 5.4 million). Testing them here, in a loop of independent loads whose cache
@@ -159,13 +175,13 @@ impl Queue {
     /// they are moved again, took the staleness test from 15% of the run time to 5% and the
     /// refills from 10% to 4%.
     #[cold]
-    fn refill(&mut self, is_current: &impl Fn(&Candidate) -> bool) -> Option<()> {
+    fn refill(&mut self, may_be_current: &impl Fn(&Candidate) -> bool) -> Option<()> {
         loop {
             let i = (1..N_BUCKETS).find(|&i| !self.buckets[i].is_empty())?;
             let mut moving = std::mem::take(&mut self.buckets[i]);
             let mut cheapest = u32::MAX;
             moving.retain(|c| {
-                let current = is_current(c);
+                let current = may_be_current(c);
                 if current {
                     cheapest = cheapest.min(c.key);
                 }
@@ -227,7 +243,8 @@ mod tests {
         let c = |cost, a, b| Candidate::new(cost, a, b, 0);
         let mut q = Queue::from_vec(vec![c(2.0, 0, 1), c(1.5, 5, 6), c(1.0, 2, 9), c(0.0, 7, 8)]);
         q.push(c(1.25, 2, 3));
-        let order: Vec<(u32, u32)> = std::iter::from_fn(|| q.pop(|_| true)).map(|c| (c.a(), c.b())).collect();
+        let order: Vec<(u32, u32)> =
+            std::iter::from_fn(|| q.pop(|_| true, |_| true)).map(|c| (c.a(), c.b())).collect();
         assert_eq!(order, [(7, 8), (2, 9), (2, 3), (5, 6), (0, 1)]);
     }
 
@@ -237,9 +254,48 @@ mod tests {
         let c = |cost, a| Candidate::new(cost, a, a + 1, 0);
         let mut q = Queue::from_vec(vec![c(0.0, 1), c(0.0, 2), c(1.0, 3), c(2.0, 4), c(3.0, 5), c(3.0, 7)]);
         let current = |c: &Candidate| c.a().is_multiple_of(2);
-        let order: Vec<u32> = std::iter::from_fn(|| q.pop(current)).map(|c| c.a()).collect();
+        let order: Vec<u32> = std::iter::from_fn(|| q.pop(current, current)).map(|c| c.a()).collect();
         assert_eq!(order, [2, 4]);
-        assert_eq!(q.pop(|_| true), None);
+        assert_eq!(q.pop(|_| true, |_| true), None);
+    }
+
+    #[test]
+    fn a_conservative_filter_changes_nothing() {
+        // Outdated: `a` odd. The filter lets the outdated ones with `a % 4 == 1` through; the
+        // pops must be those of the exact test alone, in the same order.
+        let mut state = 7u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        let initial: Vec<Candidate> =
+            (0..400).map(|i| Candidate::new(1.0 + (next() % 50) as f64 * 1e-2, i, i + 1, 0)).collect();
+        let current = |c: &Candidate| c.a().is_multiple_of(2);
+        let filter = |c: &Candidate| c.a() % 4 != 3;
+        let (mut exact, mut filtered) = (Queue::from_vec(initial.clone()), Queue::from_vec(initial));
+        let mut popped = 0;
+        loop {
+            let (e, f) = (exact.pop(current, current), filtered.pop(filter, current));
+            assert_eq!(e, f);
+            let Some(c) = e else { break };
+            assert!(current(&c));
+            popped += 1;
+            // Pushes at or above the last popped cost, current and outdated ones.
+            for k in 0..2 {
+                let pushed = Candidate::new(
+                    f32::from_bits(c.key) as f64 + 0.01 * k as f64,
+                    1000 + popped * 2 + k,
+                    0,
+                    0,
+                );
+                exact.push(pushed);
+                filtered.push(pushed);
+            }
+            if popped > 600 {
+                break;
+            }
+        }
+        assert!(popped > 300, "{popped}");
     }
 
     #[test]
@@ -262,13 +318,13 @@ mod tests {
                 oracle.push(c.cost());
             } else {
                 oracle.sort_by(|x, y| y.total_cmp(x));
-                let got = q.pop(|_| true).map(|c| c.cost());
+                let got = q.pop(|_| true, |_| true).map(|c| c.cost());
                 assert_eq!(got, oracle.pop());
                 last = got.unwrap_or(last);
             }
         }
         // A cheaper late push is served next, at the last popped cost.
         q.push(Candidate::new(0.0, 1, 2, 0));
-        assert_eq!(q.pop(|_| true).map(|c| (c.a(), c.cost())), Some((1, last)));
+        assert_eq!(q.pop(|_| true, |_| true).map(|c| (c.a(), c.cost())), Some((1, last)));
     }
 }
