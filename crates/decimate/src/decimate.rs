@@ -29,7 +29,28 @@
 //! linear searches in re-queueing, no counting pass in the list merge: 0.91x the time of the
 //! previous build (median of 8 alternated pairs, 1 thread).
 //!
+//! First touch of fresh memory: on this machine (a virtual machine whose host backs guest
+//! pages lazily) the kernel zeroes fresh pages at under 1 GB/s, so a process's first
+//! decimation of igea-loop-1m spent 0.44 s of about 1.9 s (`perf record`, `clear_page_erms`)
+//! touching its ~330 MB for the first time: the vertex records 93 ms, the queue's buckets
+//! growing 95 ms, the initial candidates 88 ms, the history 82 ms. The share depends on the
+//! host's state: 25 % of the samples in that run, 7 % in one an hour later. A second call in
+//! the same process reuses the allocator's pages; `examples/decimate_file.rs --repeat 2`
+//! times both, and `scripts/compare_decimation.py` compares each state with
+//! fast-simplification's same state (its own first call pays the same kind of cost: 1.93 s
+//! against 1.31 s for the next, to 20000 faces).
+//!
+//! The queue's staleness filter on one byte per vertex (see [`crate::queue::Queue::pop`])
+//! took simulated 1 MB last-level-cache read misses from 50.6 to 44.1 million
+//! (`valgrind --tool=cachegrind --cache-sim=yes --LL=1048576,16,64`), output unchanged.
+//!
 //! Tried and dropped:
+//! - Cost bands: queue keys rounded down to 3 significant bits of their `f32` mantissa, so that
+//!   candidates within 9 % of each other pop last-in first-out, i.e. mostly around the last
+//!   collapse, for locality. Same Hausdorff distances on igea-loop-1m to 20000 faces (0.0056
+//!   / 0.064 % full to coarse), 3.7 % fewer instructions and 7 % fewer L1 misses, but only
+//!   2 % fewer simulated 1 MB-cache misses: the next collapse in a band is rarely near the
+//!   last one. Not worth making the greedy order exact only to 9 %.
 //! - Each face's plane computed once (in parallel over faces) and gathered per vertex instead
 //!   of recomputed at each of its three corners: the set-up went from 0.22 to 0.28 s, the
 //!   51 MB plane array's page faults and traffic cost more than the arithmetic saved.
