@@ -238,6 +238,20 @@ impl Queue {
 mod tests {
     use super::*;
 
+    /// A deterministic pseudo-random sequence (a 64-bit linear congruential generator).
+    fn lcg(seed: u64) -> impl FnMut() -> u32 {
+        let mut state = seed;
+        move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        }
+    }
+
+    /// `n` candidates `(i, i + 1)` with costs `1 + k / levels`, `k` random below `levels`.
+    fn random_candidates(n: u32, levels: u32, next: &mut impl FnMut() -> u32) -> Vec<Candidate> {
+        (0..n).map(|i| Candidate::new(1.0 + (next() % levels) as f64 / levels as f64, i, i + 1, 0)).collect()
+    }
+
     #[test]
     fn pops_cheapest_first() {
         let c = |cost, a, b| Candidate::new(cost, a, b, 0);
@@ -263,13 +277,8 @@ mod tests {
     fn a_conservative_filter_changes_nothing() {
         // Outdated: `a` odd. The filter lets the outdated ones with `a % 4 == 1` through; the
         // pops must be those of the exact test alone, in the same order.
-        let mut state = 7u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 33) as u32
-        };
-        let initial: Vec<Candidate> =
-            (0..400).map(|i| Candidate::new(1.0 + (next() % 50) as f64 * 1e-2, i, i + 1, 0)).collect();
+        let mut next = lcg(7);
+        let initial = random_candidates(400, 50, &mut next);
         let current = |c: &Candidate| c.a().is_multiple_of(2);
         let filter = |c: &Candidate| c.a() % 4 != 3;
         let (mut exact, mut filtered) = (Queue::from_vec(initial.clone()), Queue::from_vec(initial));
@@ -301,18 +310,13 @@ mod tests {
     #[test]
     fn matches_a_sorted_oracle_on_monotone_use() {
         // Pseudo-random pushes at or above the last popped cost, against a sorted oracle.
-        let mut state = 12345u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 33) as u32
-        };
-        let initial: Vec<Candidate> =
-            (0..500).map(|i| Candidate::new(1.0 + (next() % 1000) as f64 * 1e-3, i, i + 1, 0)).collect();
+        let mut next = lcg(12345);
+        let initial = random_candidates(500, 1000, &mut next);
         let mut oracle: Vec<f64> = initial.iter().map(|c| c.cost()).collect();
         let mut q = Queue::from_vec(initial);
         let mut last = 0.0;
         for step in 0..3000u32 {
-            if next() % 3 == 0 {
+            if next().is_multiple_of(3) {
                 let c = Candidate::new(last + (next() % 1000) as f64 * 1e-3, step, step + 1, 0);
                 q.push(c);
                 oracle.push(c.cost());
