@@ -97,6 +97,23 @@ impl Adjacency {
         self.low[vi] = self.slots[vi].version as u8;
     }
 
+    /// Starts loading `vi`'s slot (and with it its version stamp) into the cache.
+    #[inline]
+    pub fn prefetch_slot(&self, vi: usize) {
+        crate::prefetch::prefetch(&self.slots[vi]);
+    }
+
+    /// Starts loading the first 16 entries of `vi`'s face list into the cache (reads its
+    /// slot): 64 bytes, at most two cache lines.
+    #[inline]
+    pub fn prefetch_faces(&self, vi: usize) {
+        let list = self.faces_of(vi);
+        if let Some(last) = list.len().checked_sub(1) {
+            crate::prefetch::prefetch(&list[0]);
+            crate::prefetch::prefetch(&list[last.min(15)]);
+        }
+    }
+
     /// Number of faces around `vi`.
     #[inline]
     pub fn degree(&self, vi: usize) -> usize {

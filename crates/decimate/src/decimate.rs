@@ -44,6 +44,18 @@
 //! took simulated 1 MB last-level-cache read misses from 50.6 to 44.1 million
 //! (`valgrind --tool=cachegrind --cache-sim=yes --LL=1048576,16,64`), output unchanged.
 //!
+//! Prefetching ahead (`State::prefetch_upcoming`): after each pop, the queue names the
+//! candidates it will probably hand out next (`Queue::upcoming`: the end of bucket 0 and the
+//! small buckets after it; on igea-loop-1m to 20000 faces 82 % of the pops were among the
+//! four named one collapse earlier) and each gets one more level of its chain of dependent
+//! loads as prefetch hints: its endpoints' slots and records, then their face lists, their
+//! faces, the records of the corners around them. 18 % of the pops arrived with all four
+//! levels prefetched, 40 % with three. Plain loads issued that early would stall retirement;
+//! `prefetcht0` (through `safe_arch`, see `prefetch.rs`) does not. Rounds of A B B A on a
+//! noisy host: median round ratios 0.956 cold and 0.935 warm to 20000 faces (8 rounds),
+//! 0.953 and 0.949 to 5000 (6 rounds), the output byte for byte the same. (An A/A run of
+//! alternated pairs gave 0.94 and 0.905: single pairs are noise here, rounds less so.)
+//!
 //! Tried and dropped:
 //! - Cost bands: queue keys rounded down to 3 significant bits of their `f32` mantissa, so that
 //!   candidates within 9 % of each other pop last-in first-out, i.e. mostly around the last
@@ -59,9 +71,6 @@
 //!   (2.10-2.21 s against 2.06-2.08 s, timers on), and keeping the outputs identical would need
 //!   the input numbering for every tie, the history and the coarse mesh. The misses are DRAM
 //!   latency whatever the order, not pages or TLB.
-//! - Software prefetching of the next collapse's surroundings: `_mm_prefetch` needs `unsafe`
-//!   and `std::hint::prefetch_read` is unstable; plain loads issued early stall retirement
-//!   after a few hundred instructions, so they only help within one collapse (the touch).
 //! - Not touching the third corners' lists (the last level of the chain): touch 0.05 s
 //!   faster, collapse 0.07 s slower. Deleting faces from those lists lazily would save at most
 //!   that 0.05 s, against a liveness test in every loop over a fan; not done.
@@ -81,6 +90,7 @@ use rayon::prelude::*;
 
 use crate::adjacency::Adjacency;
 use crate::guards::{self, FaceCheck, Guard, Marks};
+use crate::prefetch::prefetch;
 use crate::quadric::Quadric;
 use crate::queue::{Candidate, Queue};
 use crate::vertex::Vertex;
@@ -188,12 +198,14 @@ pub fn decimate(
     let mut rejected = Rejections::default();
     let mut faces_alive = n_faces;
     let mut passes = 0;
+    let mut lookahead = Lookahead::default();
     let stop = loop {
         passes += 1;
         let mut queue = state.initial_queue();
         let before = history.len();
         while faces_alive > target {
             let Some(c) = queue.pop(|c| state.may_be_current(c), |c| state.is_current(c)) else { break };
+            state.prefetch_upcoming(&queue, &mut lookahead);
             match state.evaluate(c.a(), c.b()) {
                 Ok((kept, removed, plan)) => {
                     faces_alive -= state.collapse(kept, removed, &plan, &mut history);
@@ -274,6 +286,30 @@ impl Frame {
     #[inline]
     fn to_input(self, p: Vec3) -> Vec3 {
         add(scale(p, self.diag), self.center)
+    }
+}
+
+/// Candidates prefetched ahead of their pop (see [`State::prefetch_upcoming`]).
+const AHEAD: usize = 4;
+
+/// The candidates seen among the queue's upcoming ones at the last collapse, with the level
+/// of their loads prefetched so far. A candidate seen again gets the next level: each level
+/// reads what the previous one prefetched a whole collapse earlier, so it no longer waits.
+#[derive(Debug, Clone, Copy)]
+struct Lookahead {
+    ahead: [(Candidate, u8); AHEAD],
+    n: usize,
+}
+
+impl Default for Lookahead {
+    fn default() -> Self {
+        Self { ahead: [(Candidate::new(0.0, 0, 0, 0), 0); AHEAD], n: 0 }
+    }
+}
+
+impl Lookahead {
+    fn level_of(&self, c: &Candidate) -> Option<u8> {
+        self.ahead[..self.n].iter().find(|(d, _)| d == c).map(|&(_, l)| l)
     }
 }
 
@@ -503,6 +539,54 @@ impl State {
             _ => deg_a >= deg_b,
         };
         Ok(if keep_a { (a, b, plan) } else { (b, a, plan) })
+    }
+
+    /// Prefetches the surroundings of the candidates that the queue will probably hand out
+    /// next, one level of their chain of dependent loads per collapse (see [`Lookahead`]),
+    /// so that it arrives while this collapse is made.
+    #[inline]
+    fn prefetch_upcoming(&self, queue: &Queue, lookahead: &mut Lookahead) {
+        let mut next = [Candidate::new(0.0, 0, 0, 0); AHEAD];
+        let n = queue.upcoming(&mut next);
+        let before = *lookahead;
+        lookahead.n = n;
+        for (k, c) in next[..n].iter().enumerate() {
+            let level = before.level_of(c).map_or(0, |l| (l + 1).min(3));
+            lookahead.ahead[k] = (*c, level);
+            self.prefetch_level(c.a(), c.b(), level);
+        }
+    }
+
+    /// Level `level` of the loads of a collapse of `(a, b)`: 0 the endpoints' slots and
+    /// records, 1 their face lists (reading the slots), 2 their faces (reading the lists), 3
+    /// the records and slots of the corners after each endpoint (reading the faces).
+    #[inline]
+    fn prefetch_level(&self, a: u32, b: u32, level: u8) {
+        const MAX: usize = 16;
+        for v in [a, b] {
+            let vi = v as usize;
+            match level {
+                0 => {
+                    self.adj.prefetch_slot(vi);
+                    prefetch(&self.verts[vi].q);
+                    prefetch(&self.verts[vi].pos);
+                }
+                1 => self.adj.prefetch_faces(vi),
+                2 => {
+                    for &fi in self.adj.faces_of(vi).iter().take(MAX) {
+                        prefetch(&self.faces[fi as usize]);
+                    }
+                }
+                _ => {
+                    for &fi in self.adj.faces_of(vi).iter().take(MAX) {
+                        let next = around(self.faces[fi as usize], v).1.0 as usize;
+                        prefetch(&self.verts[next].q);
+                        prefetch(&self.verts[next].pos);
+                        self.adj.prefetch_slot(next);
+                    }
+                }
+            }
+        }
     }
 
     /// Loads everything a collapse of `(a, b)` reads, in loops of independent loads, so that

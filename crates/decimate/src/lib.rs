@@ -43,6 +43,7 @@ mod error;
 mod guards;
 mod params;
 mod polish;
+mod prefetch;
 pub mod quadric;
 mod queue;
 mod report;

@@ -166,6 +166,26 @@ impl Queue {
         }
     }
 
+    /// Candidates likely to be popped soon, for prefetching their data: bucket 0 from its end
+    /// (the next pops, last in first out), then the next buckets while they fit whole (the
+    /// cheapest of each is among them); outdated ones included. Returns how many it wrote.
+    pub fn upcoming(&self, out: &mut [Candidate]) -> usize {
+        let mut n = 0;
+        for (i, bucket) in self.buckets.iter().enumerate() {
+            if i > 0 && bucket.len() > out.len() - n {
+                break;
+            }
+            for &c in bucket.iter().rev().take(out.len() - n) {
+                out[n] = c;
+                n += 1;
+            }
+            if n == out.len() {
+                break;
+            }
+        }
+        n
+    }
+
     /// Moves the lowest non-empty bucket down, so that its cheapest candidate that
     /// `may_be_current` accepts lands in bucket 0; the candidates it rejects are dropped.
     ///
@@ -271,6 +291,21 @@ mod tests {
         let order: Vec<u32> = std::iter::from_fn(|| q.pop(current, current)).map(|c| c.a()).collect();
         assert_eq!(order, [2, 4]);
         assert_eq!(q.pop(|_| true, |_| true), None);
+    }
+
+    #[test]
+    fn upcoming_lists_the_next_pops_first() {
+        let c = |cost, a| Candidate::new(cost, a, a + 1, 0);
+        let mut q = Queue::from_vec(vec![c(1.0, 0), c(1.0, 2), c(1.5, 4), c(3.0, 6), c(100.0, 8)]);
+        assert_eq!(q.pop(|_| true, |_| true).map(|c| c.a()), Some(2));
+        let mut out = [c(0.0, 99); 3];
+        // Bucket 0 holds the other candidate at cost 1, the next bucket the one at 1.5; the
+        // two at 3 and 100 share a bucket that does not fit in the third place.
+        let n = q.upcoming(&mut out);
+        assert_eq!(out[..n].iter().map(|u| u.a()).collect::<Vec<_>>(), [0, 4]);
+        let pops: Vec<u32> = std::iter::from_fn(|| q.pop(|_| true, |_| true)).map(|p| p.a()).collect();
+        assert_eq!(pops, [0, 4, 6, 8]);
+        assert_eq!(q.upcoming(&mut out), 0);
     }
 
     #[test]
