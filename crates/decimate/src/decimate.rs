@@ -56,6 +56,11 @@
 //! 0.953 and 0.949 to 5000 (6 rounds), the output byte for byte the same. (An A/A run of
 //! alternated pairs gave 0.94 and 0.905: single pairs are noise here, rounds less so.)
 //!
+//! The set-up's sweeps over the vertices (the quadrics gathered per vertex, the first
+//! candidates) prefetch the same way, eight and sixteen vertices ahead (`prefetch_sweep`):
+//! warm, on igea-loop-1m, the first candidates took 0.13-0.20 s against 0.17-0.24 s and the
+//! vertex records 0.16-0.22 s against 0.20-0.23 s (timers, three runs of three calls).
+//!
 //! Tried and dropped:
 //! - Cost bands: queue keys rounded down to 3 significant bits of their `f32` mantissa, so that
 //!   candidates within 9 % of each other pop last-in first-out, i.e. mostly around the last
@@ -341,6 +346,7 @@ impl State {
             .into_par_iter()
             .with_min_len(1024)
             .map_init(Fan::default, |fan, v| {
+                prefetch_sweep(&adj, &faces, v, n, |c| prefetch(&pos[c as usize]));
                 let mut q = Quadric::default();
                 for &fi in adj.faces_of(v) {
                     if let Some(fq) = face_quadric(faces[fi as usize].map(|c| pos[c as usize])) {
@@ -419,6 +425,12 @@ impl State {
                 let mut out = Vec::with_capacity(3 * BLOCK);
                 let mut neighbours = Vec::new();
                 for v in (b * BLOCK) as u32..n.min((b + 1) * BLOCK) as u32 {
+                    prefetch_sweep(&self.adj, &self.faces, v as usize, n, |c| {
+                        let w = &self.verts[c as usize];
+                        prefetch(&w.q);
+                        prefetch(&w.pos);
+                        self.adj.prefetch_slot(c as usize);
+                    });
                     if self.verts[v as usize].locked || !self.vertex_alive[v as usize] {
                         continue;
                     }
@@ -780,6 +792,29 @@ fn neighbours_above(adj: &Adjacency, faces: &[[u32; 3]], v: u32, out: &mut Vec<u
             // marking them.
             if u > v && !out.contains(&u) {
                 out.push(u);
+            }
+        }
+    }
+}
+
+/// Prefetching for a sweep over the vertices in order that reads, at each vertex, its faces
+/// and data of their corners: at vertex `v` the faces of vertex `v + 16` are prefetched, and
+/// `corner` is called on the corners of the faces of `v + 8`, whose faces were prefetched
+/// eight vertices earlier. The lists themselves come in order, which the hardware
+/// prefetcher follows; the faces and corners of a scan's vertices are scattered.
+#[inline]
+fn prefetch_sweep(adj: &Adjacency, faces: &[[u32; 3]], v: usize, n: usize, mut corner: impl FnMut(u32)) {
+    const FAR: usize = 16;
+    const NEAR: usize = 8;
+    if v + FAR < n {
+        for &fi in adj.faces_of(v + FAR) {
+            prefetch(&faces[fi as usize]);
+        }
+    }
+    if v + NEAR < n {
+        for &fi in adj.faces_of(v + NEAR) {
+            for &c in &faces[fi as usize] {
+                corner(c);
             }
         }
     }
