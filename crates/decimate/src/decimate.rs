@@ -338,24 +338,14 @@ impl State {
         }
         let adj = Adjacency::new(n, &faces, |fi| repeated(&faces[fi]));
 
-        // Each vertex record on its own, in parallel: the face quadrics gathered over the fan
-        // (each face's plane weighted by its area [GH97, section 5 / 6.2]), and the fan's
-        // analysis. A fan lists its faces in increasing order, so every quadric is summed in
-        // the order of a sequential scatter over the faces: the same bits at any thread count.
+        // Each vertex record on its own, in parallel: position, flags and the fan's analysis.
         let mut verts: Vec<Vertex> = (0..n)
             .into_par_iter()
             .with_min_len(1024)
             .map_init(Fan::default, |fan, v| {
-                prefetch_sweep(&adj, &faces, v, n, |c| prefetch(&pos[c as usize]));
-                let mut q = Quadric::default();
-                for &fi in adj.faces_of(v) {
-                    if let Some(fq) = face_quadric(faces[fi as usize].map(|c| pos[c as usize])) {
-                        q.add(&fq);
-                    }
-                }
+                prefetch_sweep(&adj, &faces, v, n, |_| {});
                 let (manifold, boundary) = fan.analyse(v, adj.faces_of(v), &faces);
                 Vertex {
-                    q,
                     pos: pos[v],
                     locked: locked[v] || !manifold,
                     boundary,
@@ -364,6 +354,33 @@ impl State {
                 }
             })
             .collect();
+
+        // The face quadrics (each face's plane weighted by its area [GH97, section 5 / 6.2]),
+        // scattered to the corners in face order: each vertex sums its faces in increasing
+        // order, the same bits at any thread count as the gather per vertex this replaced,
+        // which computed every face's plane at each of its three corners. Single-threaded on
+        // igea-loop-1m the set-up went from 0.18-0.20 to 0.12-0.16 s (warm, timers); with two
+        // threads, where the gather ran in parallel, it is unchanged (0.10-0.14 s). The
+        // corners' records are prefetched sixteen faces ahead.
+        const AHEAD_FACES: usize = 16;
+        for (fi, f) in faces.iter().enumerate() {
+            if let Some(g) = faces.get(fi + AHEAD_FACES) {
+                for &c in g {
+                    let w = &verts[c as usize];
+                    prefetch(&w.q.m[0]);
+                    prefetch(&w.q.weight);
+                    prefetch(&pos[c as usize]);
+                }
+            }
+            if repeated(f) {
+                continue;
+            }
+            if let Some(fq) = face_quadric(f.map(|c| pos[c as usize])) {
+                for &c in f {
+                    verts[c as usize].q.add(&fq);
+                }
+            }
+        }
         drop(pos);
 
         // Boundary penalty quadrics [GH97, section 6.2], on each boundary edge once (from its
