@@ -260,10 +260,20 @@ fn count(r: &mut Rejections, g: Guard) {
     }
 }
 
-/// Rounds a normalised coordinate to the frame grid.
+/// Rounds a normalised coordinate to the frame grid, to the nearest grid point with ties
+/// away from zero (as `f64::round`). Without SSE4.1 in the target `f64::round` is a call into
+/// libm, made nine times per sample by the polish; adding a signed half and truncating
+/// through an integer gives the same result (zero's sign included) for the `|y| <= 2^39`
+/// of a normalised coordinate, and `f64::round` serves the rest (and NaN).
 #[inline]
 fn to_grid(x: f64) -> f64 {
-    (x / FRAME_GRID).round() * FRAME_GRID
+    let y = x / FRAME_GRID;
+    let r = if y.abs() < (1u64 << 51) as f64 {
+        ((y + 0.5f64.copysign(y)) as i64 as f64).copysign(y)
+    } else {
+        y.round()
+    };
+    r * FRAME_GRID
 }
 
 /// The normalised frame (see the module doc): the bounding box's centre and diagonal.
@@ -973,6 +983,32 @@ fn union(parent: &mut [u32], a: u32, b: u32) -> bool {
 mod tests {
     use super::*;
     use cubist_mesh::shapes;
+
+    #[test]
+    fn to_grid_rounds_as_f64_round() {
+        for &y in &[
+            0.0,
+            -0.0,
+            0.3,
+            -0.3,
+            0.5,
+            -0.5,
+            1.5,
+            -2.5,
+            2.4999999,
+            7.0,
+            -7.75,
+            1e12 + 0.5,
+            3e15,
+            -4.7e15,
+            1e300,
+        ] {
+            let x = y * FRAME_GRID;
+            let want = (x / FRAME_GRID).round() * FRAME_GRID;
+            assert_eq!(to_grid(x).to_bits(), want.to_bits(), "{y}");
+        }
+        assert!(to_grid(f64::NAN).is_nan());
+    }
 
     #[test]
     fn closed_disk_test_agrees_with_the_general_analysis() {
