@@ -27,16 +27,23 @@ decimates many meshes pays per mesh, and closer to the algorithms' own cost). Ea
 compared with the other in the same state; mixing them (a fresh cubist process against
 fast-simplification called a second time) misstates the ratio by up to 1.5x.
 
+`--rounds N` times the two fast methods N times, alternately; the table gives the medians and
+the ratio line the median of the rounds' ratios. On a shared host one round is noise (an A/A
+comparison of one build with itself gave ratios from 0.8 to 1.2); five rounds or more make a
+measurement.
+
 Set-up (from the repository root):
     python3 -m venv .venv && .venv/bin/pip install -r scripts/requirements.txt
     cargo build --release -p cubist-decimate --example decimate_file
     .venv/bin/python scripts/compare_decimation.py
     .venv/bin/python scripts/compare_decimation.py --case ../shared/meshes/spot.obj:1%
+    RAYON_NUM_THREADS=1 .venv/bin/python scripts/compare_decimation.py --rounds 5
 """
 
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -107,7 +114,7 @@ def quality(path):
     }
 
 
-def run_case(spec, cubist, work):
+def run_case(spec, cubist, work, rounds):
     mesh_path, target = spec.rsplit(":", 1)
     mesh_path = Path(mesh_path)
     ms = load(mesh_path)
@@ -120,32 +127,41 @@ def run_case(spec, cubist, work):
         ms.save_current_mesh(str(src), binary=True)
     rows = []
 
-    # cubist
-    out = work / f"{stem}-cubist.ply"
-    cmd = [cubist, str(src), str(out), "--faces", str(faces), "--repeat", "2"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        sys.exit(f"cubist failed on {src}: {proc.stderr}")
-    line = json.loads(proc.stdout.strip().splitlines()[-1])
-    rows.append(("cubist", line["decimate_seconds"], line.get("warm_seconds"), line.get("decimate_cpu_seconds"), out))
-
-    # fast-simplification, in a process of its own (see the module doc)
+    # cubist and fast-simplification (each in a process of its own, see the module doc),
+    # alternated `rounds` times: the times reported are medians, and the ratio line gives the
+    # median of the rounds' ratios, so that the host's drift cancels within a round.
     m = ms.current_mesh()
     arrays = work / f"{mesh_path.stem}-input.npz"
     if not arrays.exists():
         np.savez(arrays, points=m.vertex_matrix(), tris=m.face_matrix())
+    cubist_out = work / f"{stem}-cubist.ply"
     result = work / f"{stem}-fast-simplification.npz"
-    cmd = [sys.executable, __file__, "--fs-worker", str(arrays), str(faces), str(result)]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        sys.exit(f"fast-simplification failed on {src}: {proc.stderr}")
-    times = json.loads(proc.stdout.strip().splitlines()[-1])
+    timed = {"cubist": [], "fast-simplification": []}
+    for _ in range(rounds):
+        cmd = [cubist, str(src), str(cubist_out), "--faces", str(faces), "--repeat", "2"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            sys.exit(f"cubist failed on {src}: {proc.stderr}")
+        line = json.loads(proc.stdout.strip().splitlines()[-1])
+        timed["cubist"].append((line["decimate_seconds"], line["warm_seconds"], line.get("decimate_cpu_seconds")))
+        cmd = [sys.executable, __file__, "--fs-worker", str(arrays), str(faces), str(result)]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            sys.exit(f"fast-simplification failed on {src}: {proc.stderr}")
+        t = json.loads(proc.stdout.strip().splitlines()[-1])
+        timed["fast-simplification"].append((t["cold"], t["warm"], t["cold_cpu"]))
     simplified = np.load(result)
-    out = work / f"{stem}-fast-simplification.ply"
+    fs_out = work / f"{stem}-fast-simplification.ply"
     fs = pymeshlab.MeshSet()
     fs.add_mesh(pymeshlab.Mesh(vertex_matrix=simplified["points"], face_matrix=simplified["tris"]))
-    fs.save_current_mesh(str(out), binary=True)
-    rows.append(("fast-simplification", times["cold"], times["warm"], times["cold_cpu"], out))
+    fs.save_current_mesh(str(fs_out), binary=True)
+    for name, out in (("cubist", cubist_out), ("fast-simplification", fs_out)):
+        cold, warm, cpu = (statistics.median(x for x in column if x is not None) for column in zip(*timed[name]))
+        rows.append((name, cold, warm, cpu, out))
+    ratios = [
+        tuple(c[k] / f[k] for k in (0, 1)) for c, f in zip(timed["cubist"], timed["fast-simplification"])
+    ]
+    ratio = tuple(statistics.median(r[k] for r in ratios) for k in (0, 1))
 
     # pymeshlab
     pm = load(src)
@@ -164,7 +180,7 @@ def run_case(spec, cubist, work):
         (fm, fx), (cm, cx) = hausdorff(src, path, max(n_faces, 100_000))
         q = quality(path)
         results.append((name, wall, warm, cpu, got, fm, fx, cm, cx, q))
-    return mesh_path.name, n_faces, faces, inp, results
+    return mesh_path.name, n_faces, faces, inp, results, ratio
 
 
 def fs_worker(arrays, faces, result):
@@ -186,6 +202,9 @@ def main():
     ap.add_argument("--cubist", default=default_cubist(), help="binary taking IN OUT --faces N (default: %(default)s)")
     ap.add_argument("--case", action="append", help="MESH:FACES or MESH:PERCENT%% (repeatable)")
     ap.add_argument("--work", help="directory for the outputs (default: a temporary one)")
+    ap.add_argument(
+        "--rounds", type=int, default=1, help="alternated timings of cubist and fast-simplification (default: 1)"
+    )
     ap.add_argument("--fs-worker", nargs=3, metavar=("ARRAYS", "FACES", "RESULT"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.fs_worker:
@@ -204,7 +223,7 @@ def main():
         print(header)
         print("-" * len(header))
         for spec in cases:
-            name, n_faces, faces, inp, results = run_case(spec, args.cubist, work)
+            name, n_faces, faces, inp, results, (cold_ratio, warm_ratio) = run_case(spec, args.cubist, work, args.rounds)
             print(
                 f"{name:<20} {faces:>7} {'(input)':<20} {'':>7} {'':>7} {'':>6} {n_faces:>6} {'':>24} {'':>24} "
                 f"{inp['nm_edges']:>8} {inp['nm_vertices']:>8} {inp['boundary_edges']:>9} {inp['self_intersecting']:>8}"
@@ -217,10 +236,10 @@ def main():
                     f"{fm:>11.4f} / {fx:<10.4f} {cm:>11.4f} / {cx:<10.4f} "
                     f"{q['nm_edges']:>8} {q['nm_vertices']:>8} {q['boundary_edges']:>9} {q['self_intersecting']:>8}"
                 )
-            by = {r[0]: r for r in results}
-            (_, c_cold, c_warm, *_), (_, f_cold, f_warm, *_) = by["cubist"], by["fast-simplification"]
-            warm_ratio = f", warm {c_warm / f_warm:.2f}" if c_warm is not None else ""
-            print(f"{'':<20} {'':>7} cubist / fast-simplification time: cold {c_cold / f_cold:.2f}{warm_ratio}")
+            print(
+                f"{'':<20} {'':>7} cubist / fast-simplification time: cold {cold_ratio:.2f}, warm {warm_ratio:.2f}"
+                f" (median of {args.rounds} alternated round{'s' if args.rounds > 1 else ''})"
+            )
             sys.stdout.flush()
 
 
