@@ -453,10 +453,7 @@ impl State {
                 let mut neighbours = Vec::new();
                 for v in (b * BLOCK) as u32..n.min((b + 1) * BLOCK) as u32 {
                     prefetch_sweep(&self.adj, &self.faces, v as usize, n, |c| {
-                        let w = &self.verts[c as usize];
-                        prefetch(&w.q);
-                        prefetch(&w.pos);
-                        self.adj.prefetch_slot(c as usize);
+                        self.prefetch_vertex(c as usize)
                     });
                     if self.verts[v as usize].locked || !self.vertex_alive[v as usize] {
                         continue;
@@ -596,6 +593,14 @@ impl State {
         }
     }
 
+    /// Prefetches both cache lines of `v`'s record and its slot.
+    #[inline]
+    fn prefetch_vertex(&self, v: usize) {
+        prefetch(&self.verts[v].q);
+        prefetch(&self.verts[v].pos);
+        self.adj.prefetch_slot(v);
+    }
+
     /// Level `level` of the loads of a collapse of `(a, b)`: 0 the endpoints' slots and
     /// records, 1 their face lists (reading the slots), 2 their faces (reading the lists), 3
     /// the records and slots of the corners after each endpoint (reading the faces).
@@ -605,11 +610,7 @@ impl State {
         for v in [a, b] {
             let vi = v as usize;
             match level {
-                0 => {
-                    self.adj.prefetch_slot(vi);
-                    prefetch(&self.verts[vi].q);
-                    prefetch(&self.verts[vi].pos);
-                }
+                0 => self.prefetch_vertex(vi),
                 1 => self.adj.prefetch_faces(vi),
                 2 => {
                     for &fi in self.adj.faces_of(vi).iter().take(MAX) {
@@ -618,10 +619,7 @@ impl State {
                 }
                 _ => {
                     for &fi in self.adj.faces_of(vi).iter().take(MAX) {
-                        let next = around(self.faces[fi as usize], v).1.0 as usize;
-                        prefetch(&self.verts[next].q);
-                        prefetch(&self.verts[next].pos);
-                        self.adj.prefetch_slot(next);
+                        self.prefetch_vertex(around(self.faces[fi as usize], v).1.0 as usize);
                     }
                 }
             }
