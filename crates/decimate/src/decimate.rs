@@ -29,6 +29,12 @@
 //! linear searches in re-queueing, no counting pass in the list merge: 0.91x the time of the
 //! previous build (median of 8 alternated pairs, 1 thread).
 //!
+//! Where it stands (2026-12-17, `scripts/compare_decimation.py --rounds 7`, 1 thread): to
+//! 5000 faces 1.26x fast-simplification's time cold and 1.24x warm, to 20000 1.03x and 1.38x.
+//! What remains is the loop's latency chain in greedy cost order (random in space), which
+//! fast-simplification's in-memory-order threshold sweeps avoid at the price of 4-5x larger
+//! Hausdorff maxima.
+//!
 //! First touch of fresh memory: on this machine (a virtual machine whose host backs guest
 //! pages lazily) the kernel zeroes fresh pages at under 1 GB/s, so a process's first
 //! decimation of igea-loop-1m spent 0.44 s of about 1.9 s (`perf record`, `clear_page_erms`)
