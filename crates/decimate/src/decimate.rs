@@ -56,16 +56,18 @@
 //! four named one collapse earlier) and each gets one more level of its chain of dependent
 //! loads as prefetch hints: its endpoints' slots and records, then their face lists, their
 //! faces, the records of the corners around them. 18 % of the pops arrived with all four
-//! levels prefetched, 40 % with three. Plain loads issued that early would stall retirement;
-//! `prefetcht0` (through `safe_arch`, see `prefetch.rs`) does not. Rounds of A B B A on a
-//! noisy host: median round ratios 0.956 cold and 0.935 warm to 20000 faces (8 rounds),
-//! 0.953 and 0.949 to 5000 (6 rounds), the output byte for byte the same. (An A/A run of
-//! alternated pairs gave 0.94 and 0.905: single pairs are noise here, rounds less so.)
+//! levels prefetched, 39 % with three or more. Plain loads issued that early would stall
+//! retirement; `prefetcht0` (through `safe_arch`, see `prefetch.rs`) does not. Rounds of
+//! A B B A on a noisy host: median round ratios 0.956 cold and 0.935 warm to 20000 faces (8
+//! rounds), 0.953 and 0.949 to 5000 (6 rounds), the output byte for byte the same. (An A/A
+//! run of alternated pairs gave 0.94 and 0.905: single pairs are noise here, rounds less so.)
 //!
-//! The set-up's sweeps over the vertices (the quadrics gathered per vertex, the first
-//! candidates) prefetch the same way, eight and sixteen vertices ahead (`prefetch_sweep`):
-//! warm, on igea-loop-1m, the first candidates took 0.13-0.20 s against 0.17-0.24 s and the
-//! vertex records 0.16-0.22 s against 0.20-0.23 s (timers, three runs of three calls).
+//! The set-up's sweeps over the vertices (the vertex records, the first candidates) prefetch
+//! the same way, eight and sixteen vertices ahead (`prefetch_sweep`): warm, on igea-loop-1m,
+//! the first candidates took 0.13-0.20 s against 0.17-0.24 s and the vertex records (then
+//! with the face quadrics gathered per vertex) 0.16-0.22 s against 0.20-0.23 s (timers, three
+//! runs of three calls). The face quadrics are now scattered in face order, each computed
+//! once, with the corners prefetched sixteen faces ahead (see `State::new`).
 //!
 //! Tried and dropped:
 //! - Cost bands: queue keys rounded down to 3 significant bits of their `f32` mantissa, so that
