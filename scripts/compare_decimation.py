@@ -156,7 +156,7 @@ def run_case(spec, cubist, work, rounds):
     fs.add_mesh(pymeshlab.Mesh(vertex_matrix=simplified["points"], face_matrix=simplified["tris"]))
     fs.save_current_mesh(str(fs_out), binary=True)
     for name, out in (("cubist", cubist_out), ("fast-simplification", fs_out)):
-        cold, warm, cpu = (statistics.median(x for x in column if x is not None) for column in zip(*timed[name]))
+        cold, warm, cpu = (median_or_none(column) for column in zip(*timed[name]))
         rows.append((name, cold, warm, cpu, out))
     ratios = [
         tuple(c[k] / f[k] for k in (0, 1)) for c, f in zip(timed["cubist"], timed["fast-simplification"])
@@ -181,6 +181,12 @@ def run_case(spec, cubist, work, rounds):
         q = quality(path)
         results.append((name, wall, warm, cpu, got, fm, fx, cm, cx, q))
     return mesh_path.name, n_faces, faces, inp, results, ratio
+
+
+def median_or_none(values):
+    """The median of the values that are not None (CPU time is None off Linux), or None."""
+    known = [v for v in values if v is not None]
+    return statistics.median(known) if known else None
 
 
 def fs_worker(arrays, faces, result):

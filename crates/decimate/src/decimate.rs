@@ -361,7 +361,8 @@ impl State {
             .into_par_iter()
             .with_min_len(1024)
             .map_init(Fan::default, |fan, v| {
-                prefetch_sweep(&adj, &faces, v, n, |_| {});
+                // The fan analysis reads the faces only.
+                prefetch_faces_ahead(&adj, &faces, v, n);
                 let (manifold, boundary) = fan.analyse(v, adj.faces_of(v), &faces);
                 Vertex {
                     pos: pos[v],
@@ -837,18 +838,25 @@ fn neighbours_above(adj: &Adjacency, faces: &[[u32; 3]], v: u32, out: &mut Vec<u
 /// prefetcher follows; the faces and corners of a scan's vertices are scattered.
 #[inline]
 fn prefetch_sweep(adj: &Adjacency, faces: &[[u32; 3]], v: usize, n: usize, mut corner: impl FnMut(u32)) {
-    const FAR: usize = 16;
     const NEAR: usize = 8;
-    if v + FAR < n {
-        for &fi in adj.faces_of(v + FAR) {
-            prefetch(&faces[fi as usize]);
-        }
-    }
+    prefetch_faces_ahead(adj, faces, v, n);
     if v + NEAR < n {
         for &fi in adj.faces_of(v + NEAR) {
             for &c in &faces[fi as usize] {
                 corner(c);
             }
+        }
+    }
+}
+
+/// The first stage of [`prefetch_sweep`] alone, for a sweep that reads only the faces: at
+/// vertex `v`, prefetches the faces of vertex `v + 16`.
+#[inline]
+fn prefetch_faces_ahead(adj: &Adjacency, faces: &[[u32; 3]], v: usize, n: usize) {
+    const FAR: usize = 16;
+    if v + FAR < n {
+        for &fi in adj.faces_of(v + FAR) {
+            prefetch(&faces[fi as usize]);
         }
     }
 }
