@@ -2,7 +2,7 @@
 //! one JSON line with the time of the decimation call alone and the report:
 //!
 //! ```text
-//! cargo run --release -p cubist-decimate --example decimate_file -- IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary] [--repeat N]
+//! cargo run --release -p cubist-decimate --example decimate_file -- IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary] [--exact-greedy] [--repeat N]
 //! ```
 //!
 //! `--repeat N` decimates N times in the same process and adds `warm_seconds`, the last call's
@@ -24,7 +24,7 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let usage = "usage: decimate_file IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary] [--max-normal-turn-deg D] [--min-quality Q] [--boundary-weight W] [--no-optimal-placement] [--no-polish] [--repeat N]";
+    let usage = "usage: decimate_file IN OUT (--faces N | --ratio R | --max-error E) [--history FILE] [--lock-boundary] [--max-normal-turn-deg D] [--min-quality Q] [--boundary-weight W] [--no-optimal-placement] [--no-polish] [--exact-greedy] [--repeat N]";
     let input = PathBuf::from(args.next().ok_or(usage)?);
     let output = PathBuf::from(args.next().ok_or(usage)?);
     let mut params = Params::default();
@@ -43,6 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--boundary-weight" => params.boundary_weight = value()?.parse()?,
             "--no-optimal-placement" => params.optimal_placement = false,
             "--no-polish" => params.polish = false,
+            "--exact-greedy" => params.exact_greedy = true,
             "--repeat" => repeat = value()?.parse()?,
             _ => return Err(format!("unknown argument {flag}\n{usage}").into()),
         }

@@ -14,6 +14,38 @@
 //! gives the same bits at any thread count; it was a sixth of the run on the million-face mesh.
 //! The loop itself is sequential: every collapse changes what the next one sees.
 //!
+//! # Local rounds
+//! Greedy order is random in space. On a mesh whose data outgrow the last-level cache (from
+//! `2^17` vertices, see `Local::DEFAULT`) nearly every vertex a collapse reads is then a
+//! cache miss, so the loop starts with local rounds (`State::local_rounds`) instead:
+//!
+//! ```text
+//! cells   the vertices in runs of a Morton-ordered grid, >= 4096 per cell (`cells.rs`)
+//! round   threshold t = the median cost of the candidates around a sample of the vertices;
+//!         for each cell in order: warm its data up (a sweep of prefetches), then collapse
+//!         greedily from the cell's own queue while its cheapest candidate costs <= t
+//! until   the mesh has at most 4x the target's faces (or a round removed under a tenth)
+//! then    the global queue, from the candidates the cells' queues hold, to the target
+//! ```
+//!
+//! Every candidate lives in the queue of its smaller endpoint's cell, whichever cell's
+//! collapse made it, so no edge is lost between rounds; one whose cell was already done in
+//! this round waits for the next. Within a cell the order is the exact greedy one, across
+//! cells the collapses of one round cost at most its threshold, and each round's threshold
+//! is about 4.5x the previous one's (the median of the costs left, on igea-loop-1m), so the
+//! order is greedy up to that band. The last 4x of the faces, where the collapses that shape
+//! the result are made, come from the global queue in exact order. On igea-loop-1m to 5000
+//! and 20000 faces the Hausdorff means were unchanged (0.0191 / 0.0056 % of the diagonal,
+//! full to coarse) and the maxima moved within the spread that any change of order gives
+//! (0.182 -> 0.203 % and 0.070 -> 0.072 %, both below pymeshlab's 0.255 / 0.095); on the
+//! pebble with 40 cells the mean distance is within 0.3 % of exact greedy's (tested). Each
+//! cell's queue is made when the first round reaches it, so that planning its edges brings
+//! its data in; later rounds warm a cell up with prefetches of its members' records, lists
+//! and faces (independent loads, which overlap), before its collapses read them.
+//!
+//! `Params::exact_greedy` turns the rounds off. Everything stays deterministic: the cells,
+//! the thresholds and the order of the cells depend on the positions and the numbering only.
+//!
 //! # Where the time goes
 //! Single-threaded on igea-loop-1m to 5000 faces, timers around each step (they add about
 //! 0.1 s), before -> after the changes below: set-up 0.23 -> 0.21 s, first candidates 0.19 ->
@@ -102,6 +134,7 @@ use cubist_mesh::{Collapse, History, RemovedFace, TriMesh};
 use rayon::prelude::*;
 
 use crate::adjacency::Adjacency;
+use crate::cells::Cells;
 use crate::guards::{self, FaceCheck, Guard, Marks};
 use crate::prefetch::prefetch;
 use crate::quadric::Quadric;
@@ -118,6 +151,16 @@ const FRAME_GRID: f64 = 1.0 / (1u64 << 40) as f64;
 /// collapse, or after this many (each costs one sweep over the edges, and past a few passes
 /// the few collapses gained are not worth another sweep).
 const MAX_PASSES: usize = 6;
+
+/// The local rounds run while the mesh has more than this many times the target's faces;
+/// the global queue makes the rest.
+const LOCAL_UNTIL: usize = 4;
+
+/// Each local round collapses up to this quantile of the current candidates' costs.
+const ROUND_QUANTILE: f64 = 0.5;
+
+/// Vertices sampled for a local round's threshold.
+const SAMPLE_VERTICES: usize = 4096;
 
 /// Progress is reported every this many collapses.
 const PROGRESS_EVERY: usize = 4096;
@@ -195,6 +238,37 @@ pub fn decimate(
     params: &Params,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Decimated, Error> {
+    let local = if params.exact_greedy { Local::NEVER } else { Local::DEFAULT };
+    decimate_with(mesh, params, local, progress)
+}
+
+/// When the local rounds run, and on which cells (see `State::local_rounds`).
+#[derive(Debug, Clone, Copy)]
+struct Local {
+    /// The rounds run on meshes with at least this many vertices.
+    min_vertices: usize,
+    /// Vertices per cell (at least).
+    cell_vertices: usize,
+}
+
+impl Local {
+    /// On meshes whose working data outgrow the last-level cache: below `2^17` vertices
+    /// (~30 MB of records, lists and faces, the L3 of this machine's core complex is 32 MB)
+    /// the global queue's misses hit in L3, and the local rounds' approximation of the
+    /// greedy order would buy nothing. Cells of 4096 vertices: a cell's data then take
+    /// about a megabyte, the size of a core's L2.
+    const DEFAULT: Self = Self { min_vertices: 1 << 17, cell_vertices: 4096 };
+    /// `Params::exact_greedy`.
+    const NEVER: Self = Self { min_vertices: usize::MAX, cell_vertices: 4096 };
+}
+
+/// [`decimate`] with the local rounds' settings given.
+fn decimate_with(
+    mesh: &TriMesh,
+    params: &Params,
+    local: Local,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Decimated, Error> {
     params.validate()?;
     let n_faces = mesh.n_faces();
     if n_faces > (u32::MAX / 3) as usize {
@@ -211,29 +285,30 @@ pub fn decimate(
     let mut rejected = Rejections::default();
     let mut faces_alive = n_faces;
     let mut passes = 0;
+    let (local_rounds, mut left) =
+        state.local_rounds(local, target, &mut faces_alive, &mut history, &mut rejected, &mut |n| {
+            progress(n, planned)
+        });
     let mut lookahead = Lookahead::default();
     let stop = loop {
+        if faces_alive <= target {
+            break StopReason::TargetReached;
+        }
         passes += 1;
-        let mut queue = state.initial_queue();
+        // The first pass goes on from the candidates the local rounds left; later ones queue
+        // every edge again, the refused ones included.
+        let mut queue = left.take().unwrap_or_else(|| state.initial_queue());
         let before = history.len();
         while faces_alive > target {
             let Some(c) = queue.pop(|c| state.may_be_current(c), |c| state.is_current(c)) else { break };
             state.prefetch_upcoming(&queue, &mut lookahead);
-            match state.evaluate(c.a(), c.b()) {
-                Ok((kept, removed, plan)) => {
-                    faces_alive -= state.collapse(kept, removed, &plan, &mut history);
-                    state.requeue_around(kept, &mut queue);
-                    if history.len().is_multiple_of(PROGRESS_EVERY) {
-                        progress(history.len(), planned);
-                    }
-                }
-                Err(g) => count(&mut rejected, g),
+            let deleted = state.try_collapse(c, &mut history, &mut rejected, |d| queue.push(d));
+            faces_alive -= deleted;
+            if deleted > 0 && history.len().is_multiple_of(PROGRESS_EVERY) {
+                progress(history.len(), planned);
             }
         }
-        if faces_alive <= target {
-            break StopReason::TargetReached;
-        }
-        if history.len() == before || passes == MAX_PASSES {
+        if faces_alive > target && (history.len() == before || passes == MAX_PASSES) {
             break StopReason::NoValidCollapse;
         }
     };
@@ -249,6 +324,7 @@ pub fn decimate(
         max_error_rel: history.max_error().sqrt(),
         stop,
         passes,
+        local_rounds,
         locked_vertices,
         rejected,
         polished_vertices,
@@ -586,6 +662,130 @@ impl State {
         Ok(if keep_a { (a, b, plan) } else { (b, a, plan) })
     }
 
+    /// Collapses candidate `c` if every guard passes, and then hands the new candidates of the
+    /// edges around the kept vertex to `push`; returns the number of faces deleted (0 when
+    /// refused, the guard counted in `rejected`).
+    fn try_collapse(
+        &mut self,
+        c: Candidate,
+        history: &mut History,
+        rejected: &mut Rejections,
+        push: impl FnMut(Candidate),
+    ) -> usize {
+        match self.evaluate(c.a(), c.b()) {
+            Ok((kept, removed, plan)) => {
+                let deleted = self.collapse(kept, removed, &plan, history);
+                self.requeue_around(kept, push);
+                deleted
+            }
+            Err(g) => {
+                count(rejected, g);
+                0
+            }
+        }
+    }
+
+    /// The local rounds (see the module doc): while the mesh has more than [`LOCAL_UNTIL`]
+    /// times the target's faces, each round takes a cost threshold (a quantile of a sample of
+    /// the current candidates' costs) and decimates the cells one after the other, each
+    /// greedily from its own queue up to the threshold. Every candidate lives in the queue of
+    /// its smaller endpoint's cell, so none is lost between rounds. Returns the number of
+    /// rounds and the candidates left, for the global queue (`None` when no round ran).
+    fn local_rounds(
+        &mut self,
+        local: Local,
+        target: usize,
+        faces_alive: &mut usize,
+        history: &mut History,
+        rejected: &mut Rejections,
+        progress: &mut dyn FnMut(usize),
+    ) -> (usize, Option<Queue>) {
+        let n = self.verts.len();
+        if n < local.min_vertices || *faces_alive <= target.saturating_mul(LOCAL_UNTIL) {
+            return (0, None);
+        }
+        let cells = Cells::new(self.verts.iter().map(|v| v.pos), local.cell_vertices);
+        // Each cell's queue is made when the first round reaches the cell (candidates pushed
+        // there before are all planned again then), so that planning brings the cell's data
+        // into cache for its collapses.
+        let mut queues: Vec<Queue> = (0..cells.len()).map(|_| Queue::from_blocks(&[])).collect();
+        let mut rounds = 0;
+        'rounds: while *faces_alive > target.saturating_mul(LOCAL_UNTIL) {
+            let Some(limit) = self.round_threshold() else { break };
+            rounds += 1;
+            let before = *faces_alive;
+            for c in 0..cells.len() {
+                if rounds == 1 {
+                    queues[c] = self.cell_queue(cells.members(c));
+                } else {
+                    self.warm_up(cells.members(c));
+                }
+                while *faces_alive > target {
+                    let popped =
+                        queues[c].pop_up_to(limit, |d| self.may_be_current(d), |d| self.is_current(d));
+                    let Some(d) = popped else { break };
+                    let deleted = self.try_collapse(d, history, rejected, |e| {
+                        queues[cells.of(e.a()) as usize].push(e);
+                    });
+                    *faces_alive -= deleted;
+                    if deleted > 0 && history.len().is_multiple_of(PROGRESS_EVERY) {
+                        progress(history.len());
+                    }
+                }
+                if *faces_alive <= target {
+                    break 'rounds;
+                }
+            }
+            if (before - *faces_alive) * 10 < before {
+                break;
+            }
+        }
+        let left: Vec<Vec<Candidate>> =
+            queues.iter_mut().map(|q| q.drain_current(|d| self.is_current(d))).collect();
+        (rounds, Some(Queue::from_blocks(&left)))
+    }
+
+    /// A queue of the candidates of the edges whose smaller endpoint is one of `members`
+    /// (increasing), prefetching as [`State::initial_queue`] does.
+    fn cell_queue(&self, members: &[u32]) -> Queue {
+        let mut candidates = Vec::with_capacity(3 * members.len());
+        let mut neighbours = Vec::new();
+        for (i, &v) in members.iter().enumerate() {
+            prefetch_sweep_in(&self.adj, &self.faces, members, i, |c| self.prefetch_vertex(c as usize));
+            if !self.verts[v as usize].locked && self.vertex_alive[v as usize] {
+                neighbours_above(&self.adj, &self.faces, v, &mut neighbours);
+                candidates.extend(neighbours.iter().filter_map(|&u| self.candidate(v, u)));
+            }
+        }
+        Queue::from_blocks(&[candidates])
+    }
+
+    /// Prefetches the data of `members` and their faces' corners, which the collapses in
+    /// their cell are about to read, in a sweep of independent loads.
+    fn warm_up(&self, members: &[u32]) {
+        for i in 0..members.len() {
+            prefetch_sweep_in(&self.adj, &self.faces, members, i, |c| self.prefetch_vertex(c as usize));
+        }
+    }
+
+    /// The next local round's threshold: the [`ROUND_QUANTILE`] quantile of the keys of the
+    /// candidates around a regular sample of the vertices (about [`SAMPLE_VERTICES`] of the
+    /// full mesh's, fewer as the mesh shrinks); `None` when the sample has none.
+    fn round_threshold(&self) -> Option<u32> {
+        let n = self.verts.len();
+        let mut keys = Vec::new();
+        let mut neighbours = Vec::new();
+        for v in (0..n).step_by((n / SAMPLE_VERTICES).max(1)) {
+            if self.verts[v].locked || !self.vertex_alive[v] {
+                continue;
+            }
+            neighbours_above(&self.adj, &self.faces, v as u32, &mut neighbours);
+            keys.extend(neighbours.iter().filter_map(|&u| self.candidate(v as u32, u)).map(|c| c.key()));
+        }
+        let k = ((keys.len().checked_sub(1)?) as f64 * ROUND_QUANTILE) as usize;
+        Some(*keys.select_nth_unstable(k).1)
+    }
+
     /// Prefetches the surroundings of the candidates that the queue will probably hand out
     /// next, one level of their chain of dependent loads per collapse (see [`Lookahead`]),
     /// so that it arrives while this collapse is made.
@@ -739,7 +939,8 @@ impl State {
     }
 
     /// Queues the edges around `v` afresh (their costs changed with `v`'s quadric and position).
-    fn requeue_around(&mut self, v: u32, queue: &mut Queue) {
+    /// The candidates go to `push`.
+    fn requeue_around(&mut self, v: u32, mut push: impl FnMut(Candidate)) {
         // The distinct neighbours in fan order (of first appearance), deduplicated by marks in
         // the vertex records, which `candidate` reads next anyway, instead of a linear search
         // over the neighbours found so far (re-queueing 0.31 -> 0.27 s on igea-loop-1m).
@@ -754,7 +955,7 @@ impl State {
         }
         for i in 0..self.neighbours.len() {
             if let Some(c) = self.candidate(v, self.neighbours[i]) {
-                queue.push(c);
+                push(c);
             }
         }
     }
@@ -819,12 +1020,24 @@ impl State {
 /// The distinct neighbours of `v` above `v`, into `out`, in fan order (of first appearance).
 #[inline]
 fn neighbours_above(adj: &Adjacency, faces: &[[u32; 3]], v: u32, out: &mut Vec<u32>) {
+    neighbours_where(adj, faces, v, out, |u| u > v);
+}
+
+/// The distinct neighbours `u` of `v` with `keep(u)`, into `out`, in fan order (of first
+/// appearance).
+#[inline]
+fn neighbours_where(
+    adj: &Adjacency,
+    faces: &[[u32; 3]],
+    v: u32,
+    out: &mut Vec<u32>,
+    keep: impl Fn(u32) -> bool,
+) {
     out.clear();
     for &fi in adj.faces_of(v as usize) {
         for &u in &faces[fi as usize] {
-            // A fan has a handful of neighbours, half of them above `v`: a linear search beats
-            // marking them.
-            if u > v && !out.contains(&u) {
+            // A fan has a handful of neighbours: a linear search beats marking them.
+            if u != v && keep(u) && !out.contains(&u) {
                 out.push(u);
             }
         }
@@ -842,6 +1055,32 @@ fn prefetch_sweep(adj: &Adjacency, faces: &[[u32; 3]], v: usize, n: usize, mut c
     prefetch_faces_ahead(adj, faces, v, n);
     if v + NEAR < n {
         for &fi in adj.faces_of(v + NEAR) {
+            for &c in &faces[fi as usize] {
+                corner(c);
+            }
+        }
+    }
+}
+
+/// [`prefetch_sweep`] for a sweep over the vertices `members` (at position `i`) instead of
+/// all vertices in order.
+#[inline]
+fn prefetch_sweep_in(
+    adj: &Adjacency,
+    faces: &[[u32; 3]],
+    members: &[u32],
+    i: usize,
+    mut corner: impl FnMut(u32),
+) {
+    const NEAR: usize = 8;
+    const FAR: usize = 16;
+    if let Some(&v) = members.get(i + FAR) {
+        for &fi in adj.faces_of(v as usize) {
+            prefetch(&faces[fi as usize]);
+        }
+    }
+    if let Some(&v) = members.get(i + NEAR) {
+        for &fi in adj.faces_of(v as usize) {
             for &c in &faces[fi as usize] {
                 corner(c);
             }
@@ -1022,6 +1261,70 @@ mod tests {
             assert_eq!(to_grid(x).to_bits(), want.to_bits(), "{y}");
         }
         assert!(to_grid(f64::NAN).is_nan());
+    }
+
+    /// Mean distance from `full`'s vertices to the nearest face of `coarse` (brute force).
+    fn mean_distance(full: &TriMesh, coarse: &TriMesh) -> f64 {
+        let point_triangle = |p: Vec3, [a, b, c]: [Vec3; 3]| {
+            let n = cross(sub(b, a), sub(c, a));
+            let inside =
+                [(a, b), (b, c), (c, a)].iter().all(|&(u, v)| dot(cross(sub(v, u), sub(p, u)), n) >= 0.0);
+            if dot(n, n) > 0.0 && inside {
+                return dot(sub(p, a), n).abs() / dot(n, n).sqrt();
+            }
+            let segment = |u: Vec3, v: Vec3| {
+                let (e, w) = (sub(v, u), sub(p, u));
+                let t = if dot(e, e) > 0.0 { (dot(w, e) / dot(e, e)).clamp(0.0, 1.0) } else { 0.0 };
+                let d = sub(w, scale(e, t));
+                dot(d, d).sqrt()
+            };
+            segment(a, b).min(segment(b, c)).min(segment(c, a))
+        };
+        let tris: Vec<[Vec3; 3]> = (0..coarse.n_faces()).map(|f| coarse.face_positions(f)).collect();
+        let total: f64 = full
+            .positions()
+            .iter()
+            .map(|&p| tris.iter().map(|&t| point_triangle(p, t)).fold(f64::INFINITY, f64::min))
+            .sum();
+        total / full.n_vertices() as f64
+    }
+
+    #[test]
+    fn local_rounds_replay_exactly_repeat_at_any_thread_count_and_scale_and_stay_close() {
+        // Small cells, so that the 10,242-vertex pebble is cut into 40 of them.
+        let local = Local { min_vertices: 0, cell_vertices: 256 };
+        let mesh = shapes::pebble(5);
+        let params = Params::to_faces(400);
+        let run = |mesh: &TriMesh, local| decimate_with(mesh, &params, local, &mut |_, _| {}).unwrap();
+        let out = run(&mesh, local);
+        let r = &out.report;
+        assert!(r.local_rounds >= 2, "{r:?}");
+        assert_eq!(r.stop, StopReason::TargetReached);
+        assert!(r.faces <= 400 && r.faces >= 398, "{r:?}");
+        let topology = cubist_mesh::Topology::new(&out.coarse);
+        assert_eq!(topology.non_manifold_edges, 0);
+        assert_eq!(topology.boundary_edges, 0);
+        assert_eq!(topology.components.len(), 1);
+        assert_eq!(topology.components[0].euler_characteristic, 2);
+        assert_eq!(out.history.coarse_mesh(&mesh).unwrap(), out.coarse);
+        assert_eq!(out.history.full_mesh(&out.coarse).unwrap(), mesh);
+
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let again = pool.install(|| run(&mesh, local));
+            assert_eq!(again.history, out.history, "{threads} threads");
+            assert_eq!(again.coarse, out.coarse, "{threads} threads");
+        }
+        let small = mesh.with_positions(mesh.positions().iter().map(|&p| scale(p, 1e-3)).collect()).unwrap();
+        let pairs = |h: &History| h.collapses().iter().map(|c| (c.kept, c.removed)).collect::<Vec<_>>();
+        assert_eq!(pairs(&run(&small, local).history), pairs(&out.history));
+
+        // As close to the input as the exact greedy order, within a few percent.
+        let exact = run(&mesh, Local::NEVER);
+        assert_eq!(exact.report.local_rounds, 0);
+        let (d_local, d_exact) = (mean_distance(&mesh, &out.coarse), mean_distance(&mesh, &exact.coarse));
+        eprintln!("local rounds {d_local:.3e}, exact greedy {d_exact:.3e}, {} rounds", r.local_rounds);
+        assert!(d_local < 1.05 * d_exact, "local rounds {d_local:.3e}, exact greedy {d_exact:.3e}");
     }
 
     #[test]

@@ -38,6 +38,7 @@
 //! ```
 
 mod adjacency;
+mod cells;
 mod decimate;
 mod error;
 mod guards;

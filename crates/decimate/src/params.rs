@@ -65,6 +65,14 @@ pub struct Params {
     /// collapse and the end sees its fitted position beside its neighbours' earlier ones,
     /// which the guards did not check. With `false` every level meets them exactly.
     pub polish: bool,
+    /// Collapse in the exact greedy order of [GH97] everywhere: always the cheapest edge of
+    /// the whole mesh. Default `false`: a mesh of 2^17 vertices or more is first decimated
+    /// in local rounds, cell by cell, each round up to a cost threshold, down to four times
+    /// the face target, and only the rest from the one global queue (see the `decimate`
+    /// module). Greedy order is random in space and a large mesh's data do not fit in the
+    /// caches; the rounds keep each collapse's data in cache and took igea-loop-1m to 5000
+    /// faces from 1.24x fast-simplification's time to 0.94x, at the same Hausdorff mean.
+    pub exact_greedy: bool,
 }
 
 impl Default for Params {
@@ -79,6 +87,7 @@ impl Default for Params {
             max_normal_turn_deg: 60.0,
             min_quality: 0.1,
             polish: true,
+            exact_greedy: false,
         }
     }
 }

@@ -71,6 +71,12 @@ impl Candidate {
         self.stamp
     }
 
+    /// The key: the bit pattern of the cost rounded to `f32`, which orders as the cost.
+    #[inline]
+    pub fn key(&self) -> u32 {
+        self.key
+    }
+
     /// The cost as queued.
     #[cfg(test)]
     pub fn cost(&self) -> f64 {
@@ -155,15 +161,38 @@ impl Queue {
         may_be_current: impl Fn(&Candidate) -> bool,
         is_current: impl Fn(&Candidate) -> bool,
     ) -> Option<Candidate> {
+        self.pop_up_to(u32::MAX, may_be_current, is_current)
+    }
+
+    /// [`Queue::pop`], but only a candidate whose key is at most `limit`; `None` leaves the
+    /// cheaper ones queued as they were, and the queue's last popped key at most `limit` (so
+    /// later pushes down to it keep their keys).
+    #[inline]
+    pub fn pop_up_to(
+        &mut self,
+        limit: u32,
+        may_be_current: impl Fn(&Candidate) -> bool,
+        is_current: impl Fn(&Candidate) -> bool,
+    ) -> Option<Candidate> {
         loop {
             if self.buckets[0].is_empty() {
-                self.refill(&may_be_current)?;
+                self.refill(limit, &may_be_current)?;
             }
             let c = self.buckets[0].pop()?;
             if may_be_current(&c) && is_current(&c) {
                 return Some(c);
             }
         }
+    }
+
+    /// Every queued candidate that `is_current` accepts, in no particular order, emptying the
+    /// queue.
+    pub fn drain_current(&mut self, is_current: impl Fn(&Candidate) -> bool) -> Vec<Candidate> {
+        let mut out = Vec::with_capacity(self.buckets.iter().map(Vec::len).sum());
+        for b in &mut self.buckets {
+            out.extend(b.drain(..).filter(&is_current));
+        }
+        out
     }
 
     /// Candidates likely to be popped soon, for prefetching their data: bucket 0 from its end
@@ -188,6 +217,8 @@ impl Queue {
 
     /// Moves the lowest non-empty bucket down, so that its cheapest candidate that
     /// `may_be_current` accepts lands in bucket 0; the candidates it rejects are dropped.
+    /// When that cheapest key is above `limit`, the bucket stays where it is and `None` is
+    /// returned.
     ///
     /// Nine in ten candidates go out of date before they are popped (on the million-face mesh,
     /// 4.8 of 5.4 million). Testing them here, in a loop of independent loads whose cache
@@ -195,7 +226,7 @@ impl Queue {
     /// they are moved again, took the staleness test from 15% of the run time to 5% and the
     /// refills from 10% to 4%.
     #[cold]
-    fn refill(&mut self, may_be_current: &impl Fn(&Candidate) -> bool) -> Option<()> {
+    fn refill(&mut self, limit: u32, may_be_current: &impl Fn(&Candidate) -> bool) -> Option<()> {
         loop {
             let i = (1..N_BUCKETS).find(|&i| !self.buckets[i].is_empty())?;
             let mut moving = std::mem::take(&mut self.buckets[i]);
@@ -207,6 +238,10 @@ impl Queue {
                 }
                 current
             });
+            if !moving.is_empty() && cheapest > limit {
+                self.buckets[i] = moving;
+                return None;
+            }
             if !moving.is_empty() {
                 self.last = cheapest;
             }

@@ -51,6 +51,8 @@ pub struct Report {
     pub stop: StopReason,
     /// Sweeps over the queue (the first plus the re-queuings of refused edges).
     pub passes: usize,
+    /// Local rounds (cell by cell, up to a cost threshold) made before the global queue.
+    pub local_rounds: usize,
     /// Vertices never collapsed because they are non-manifold, on a non-manifold edge or on a
     /// face with a repeated corner.
     pub locked_vertices: usize,

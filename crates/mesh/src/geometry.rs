@@ -152,9 +152,25 @@ pub fn spatial_order(positions: &[[f64; 3]]) -> Vec<u32> {
     }
     let side = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max);
     let scale = if side > 0.0 && side.is_finite() { ((1u64 << 21) - 1) as f64 / side } else { 0.0 };
+    let code = |p: &[f64; 3]| -> u64 {
+        let q = |k: usize| {
+            let v = ((p[k] - lo[k]) * scale).round();
+            if v.is_finite() { v.clamp(0.0, ((1u64 << 21) - 1) as f64) as u32 } else { 0 }
+        };
+        morton([q(0), q(1), q(2)])
+    };
+    let mut keyed: Vec<(u64, u32)> = positions.iter().enumerate().map(|(i, p)| (code(p), i as u32)).collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+/// The Morton (Z-order) code of a point on an integer grid: the low 21 bits of its three
+/// coordinates interleaved, `x` in the lowest bit.
+#[inline]
+pub fn morton(q: [u32; 3]) -> u64 {
     // Spreads the low 21 bits of x to every third bit.
-    fn spread(x: u64) -> u64 {
-        let mut x = x & 0x1f_ffff;
+    fn spread(x: u32) -> u64 {
+        let mut x = x as u64 & 0x1f_ffff;
         x = (x | x << 32) & 0x1f_0000_0000_ffff;
         x = (x | x << 16) & 0x1f_0000_ff00_00ff;
         x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
@@ -162,21 +178,21 @@ pub fn spatial_order(positions: &[[f64; 3]]) -> Vec<u32> {
         x = (x | x << 2) & 0x1249_2492_4924_9249;
         x
     }
-    let code = |p: &[f64; 3]| -> u64 {
-        let q = |k: usize| {
-            let v = ((p[k] - lo[k]) * scale).round();
-            if v.is_finite() { v.clamp(0.0, ((1u64 << 21) - 1) as f64) as u64 } else { 0 }
-        };
-        spread(q(0)) | spread(q(1)) << 1 | spread(q(2)) << 2
-    };
-    let mut keyed: Vec<(u64, u32)> = positions.iter().enumerate().map(|(i, p)| (code(p), i as u32)).collect();
-    keyed.sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
+    spread(q[0]) | spread(q[1]) << 1 | spread(q[2]) << 2
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn morton_interleaves_the_axes() {
+        assert_eq!(morton([1, 0, 0]), 1);
+        assert_eq!(morton([0, 1, 0]), 2);
+        assert_eq!(morton([0, 0, 1]), 4);
+        assert_eq!(morton([3, 0, 0]), 0b1001);
+        assert_eq!(morton([0x1f_ffff; 3]), (1 << 63) - 1);
+    }
 
     #[test]
     fn spatial_order_is_a_permutation_that_brings_neighbours_together() {

@@ -35,6 +35,11 @@ pub struct Args {
     /// but the last meet the guards exactly, see `cubist_decimate::Params::polish`).
     #[arg(long)]
     pub no_polish: bool,
+    /// Always collapse the cheapest edge of the whole mesh, as [GH97]. By default a mesh of
+    /// 2^17 vertices or more is first decimated in local rounds, cell by cell, which is faster
+    /// and as close to the input (see `cubist_decimate::Params::exact_greedy`).
+    #[arg(long)]
+    pub exact_greedy: bool,
     /// Decimate the mesh exactly as read. By default it is cleaned first (degenerate and
     /// duplicate faces and unreferenced vertices dropped), and the history's full
     /// resolution is the cleaned mesh (identical to the input when nothing needed cleaning).
@@ -58,6 +63,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         max_error_rel: args.max_error,
         lock_boundary: args.lock_boundary,
         polish: !args.no_polish,
+        exact_greedy: args.exact_greedy,
         ..cubist_decimate::Params::default()
     };
     let bar = ctx.bar(0, "decimate");
