@@ -24,7 +24,7 @@
 //! round   threshold t = the median cost of the candidates around a sample of the vertices;
 //!         for each cell in order: warm its data up (a sweep of prefetches), then collapse
 //!         greedily from the cell's own queue while its cheapest candidate costs <= t
-//! until   the mesh has at most 4x the target's faces (or a round removed under a tenth)
+//! until   the mesh has at most 8x the target's faces (or a round removed under a tenth)
 //! then    the global queue, from the candidates the cells' queues hold, to the target
 //! ```
 //!
@@ -33,7 +33,7 @@
 //! this round waits for the next. Within a cell the order is the exact greedy one, across
 //! cells the collapses of one round cost at most its threshold, and each round's threshold
 //! is about 4.5x the previous one's (the median of the costs left, on igea-loop-1m), so the
-//! order is greedy up to that band. The last 4x of the faces, where the collapses that shape
+//! order is greedy up to that band. The last 8x of the faces, where the collapses that shape
 //! the result are made, come from the global queue in exact order. On igea-loop-1m to 5000
 //! and 20000 faces the Hausdorff means were unchanged (0.0191 / 0.0056 % of the diagonal,
 //! full to coarse) and the maxima moved within the spread that any change of order gives
@@ -153,8 +153,12 @@ const FRAME_GRID: f64 = 1.0 / (1u64 << 40) as f64;
 const MAX_PASSES: usize = 6;
 
 /// The local rounds run while the mesh has more than this many times the target's faces;
-/// the global queue makes the rest.
-const LOCAL_UNTIL: usize = 4;
+/// the global queue makes the rest, in exact greedy order. With 4 the coarse-to-full
+/// Hausdorff maximum on igea-loop-1m came out above exact greedy's at most targets (geometric
+/// mean of the ratios to pymeshlab's over 4000-6000 faces 0.819 against 0.719, over
+/// 18000-22000 0.823 against 0.765); with 8 it is 0.766 and 0.777, the means unchanged, for
+/// 0-7 % more time.
+const LOCAL_UNTIL: usize = 8;
 
 /// Each local round collapses up to this quantile of the current candidates' costs.
 const ROUND_QUANTILE: f64 = 0.5;
@@ -705,33 +709,40 @@ impl State {
             return (0, None);
         }
         let cells = Cells::new(self.verts.iter().map(|v| v.pos), local.cell_vertices);
-        // Each cell's queue is made when the first round reaches the cell (candidates pushed
-        // there before are all planned again then), so that planning brings the cell's data
-        // into cache for its collapses.
-        let mut queues: Vec<Queue> = (0..cells.len()).map(|_| Queue::from_blocks(&[])).collect();
+        // Between its turns a cell's candidates wait in a plain list, its stash: the queue is
+        // built from it for the cell's turn and drained back into it afterwards (without the
+        // outdated candidates), so that one queue's storage at a time serves every cell and
+        // stays in cache, instead of a queue per cell growing its buckets in fresh memory. A
+        // cell's first queue is planned when the first round reaches it (candidates pushed
+        // there before are planned again then), which brings the cell's data into cache.
+        let mut stashes: Vec<Vec<Candidate>> = vec![Vec::new(); cells.len()];
         let mut rounds = 0;
         'rounds: while *faces_alive > target.saturating_mul(LOCAL_UNTIL) {
             let Some(limit) = self.round_threshold() else { break };
             rounds += 1;
             let before = *faces_alive;
             for c in 0..cells.len() {
-                if rounds == 1 {
-                    queues[c] = self.cell_queue(cells.members(c));
+                let mut queue = if rounds == 1 {
+                    stashes[c].clear();
+                    self.cell_queue(cells.members(c))
                 } else {
                     self.warm_up(cells.members(c));
-                }
+                    Queue::from_blocks(&[std::mem::take(&mut stashes[c])])
+                };
                 while *faces_alive > target {
-                    let popped =
-                        queues[c].pop_up_to(limit, |d| self.may_be_current(d), |d| self.is_current(d));
+                    let popped = queue.pop_up_to(limit, |d| self.may_be_current(d), |d| self.is_current(d));
                     let Some(d) = popped else { break };
-                    let deleted = self.try_collapse(d, history, rejected, |e| {
-                        queues[cells.of(e.a()) as usize].push(e);
-                    });
+                    let deleted =
+                        self.try_collapse(d, history, rejected, |e| match cells.of(e.a()) as usize {
+                            t if t == c => queue.push(e),
+                            t => stashes[t].push(e),
+                        });
                     *faces_alive -= deleted;
                     if deleted > 0 && history.len().is_multiple_of(PROGRESS_EVERY) {
                         progress(history.len());
                     }
                 }
+                stashes[c] = queue.drain_current(|d| self.is_current(d));
                 if *faces_alive <= target {
                     break 'rounds;
                 }
@@ -740,9 +751,9 @@ impl State {
                 break;
             }
         }
-        let left: Vec<Vec<Candidate>> =
-            queues.iter_mut().map(|q| q.drain_current(|d| self.is_current(d))).collect();
-        (rounds, Some(Queue::from_blocks(&left)))
+        // Every cell was planned once a round has run to its end (a round cut short reached the
+        // target); with no round, the global queue plans every edge itself.
+        (rounds, (rounds > 0).then(|| Queue::from_blocks(&stashes)))
     }
 
     /// A queue of the candidates of the edges whose smaller endpoint is one of `members`

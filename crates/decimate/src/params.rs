@@ -67,7 +67,7 @@ pub struct Params {
     pub polish: bool,
     /// Collapse in the exact greedy order of [GH97] everywhere: always the cheapest edge of
     /// the whole mesh. Default `false`: a mesh of 2^17 vertices or more is first decimated
-    /// in local rounds, cell by cell, each round up to a cost threshold, down to four times
+    /// in local rounds, cell by cell, each round up to a cost threshold, down to eight times
     /// the face target, and only the rest from the one global queue (see the `decimate`
     /// module). Greedy order is random in space and a large mesh's data do not fit in the
     /// caches; the rounds keep each collapse's data in cache and took igea-loop-1m to 5000

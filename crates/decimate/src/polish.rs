@@ -9,7 +9,7 @@
 //! `E(x) = sum_i w_i (n_t(i) . (sum_k beta_ik x_c(i,k) - p_i))^2 + mu sum_c W_c |x_c - x0_c|^2`
 //!
 //! where each sample `p_i` of the input (the centroid of an input face, weight `w_i` its area;
-//! every input face up to 50,000, else about 8 per coarse face, a stride over the input's
+//! every input face up to 20,000, else about 8 per coarse face, a stride over the input's
 //! faces) is matched to its closest point on the faces around the coarse vertex its first
 //! corner was merged into (barycentric `beta_i` on face `t(i)`, unit normal `n_t`), `x0` are
 //! the quadric positions and `W_c = sum_t M_t[c][c]` the weight of the samples a vertex
@@ -47,8 +47,13 @@ const MU: f64 = 0.1;
 /// Input faces sampled per coarse face, at most (a stride over the input's faces) ...
 const SAMPLES_PER_FACE: usize = 8;
 
-/// ... but at least this many (all of a smaller input's faces).
-const MIN_SAMPLES: usize = 50_000;
+/// ... but at least this many (all of a smaller input's faces). 20,000: with 50,000 the
+/// polish sampled every face of rocker-arm and the bunny and took a sixth of their
+/// decimation; with 20,000 (every second face of rocker-arm, every fourth of the bunny) it
+/// costs about half that, and over 20 targets from 120 to 600 faces on rocker-arm the mean
+/// distances rose by 1 % (geometric mean ratios to pymeshlab 0.700 -> 0.707 full to coarse,
+/// 0.761 -> 0.767 coarse to full) while the maxima stayed (0.577 -> 0.577, 0.763 -> 0.746).
+const MIN_SAMPLES: usize = 20_000;
 
 /// One sample of the input, an input face's centroid: position (normalised frame), weight
 /// (the face's area), and the range of its candidate faces in the `around` list.
