@@ -22,26 +22,36 @@
 //! ```text
 //! cells   the vertices in runs of a Morton-ordered grid, >= 4096 per cell (`cells.rs`)
 //! round   threshold t = the median cost of the candidates around a sample of the vertices;
-//!         for each cell in order: warm its data up (a sweep of prefetches), then collapse
-//!         greedily from the cell's own queue while its cheapest candidate costs <= t
+//!         for each cell in order: warm its data up (a sweep of prefetches), build its queue
+//!         from its stash, collapse greedily while the cheapest candidate costs <= t, and
+//!         drain the queue's current candidates back into the stash
 //! until   the mesh has at most 8x the target's faces (or a round removed under a tenth)
-//! then    the global queue, from the candidates the cells' queues hold, to the target
+//! then    the global queue, from the candidates in the stashes, to the target
 //! ```
 //!
-//! Every candidate lives in the queue of its smaller endpoint's cell, whichever cell's
-//! collapse made it, so no edge is lost between rounds; one whose cell was already done in
-//! this round waits for the next. Within a cell the order is the exact greedy one, across
-//! cells the collapses of one round cost at most its threshold, and each round's threshold
-//! is about 4.5x the previous one's (the median of the costs left, on igea-loop-1m), so the
-//! order is greedy up to that band. The last 8x of the faces, where the collapses that shape
-//! the result are made, come from the global queue in exact order. On igea-loop-1m to 5000
-//! and 20000 faces the Hausdorff means were unchanged (0.0191 / 0.0056 % of the diagonal,
-//! full to coarse) and the maxima moved within the spread that any change of order gives
-//! (0.182 -> 0.203 % and 0.070 -> 0.072 %, both below pymeshlab's 0.255 / 0.095); on the
-//! pebble with 40 cells the mean distance is within 0.3 % of exact greedy's (tested). Each
-//! cell's queue is made when the first round reaches it, so that planning its edges brings
-//! its data in; later rounds warm a cell up with prefetches of its members' records, lists
-//! and faces (independent loads, which overlap), before its collapses read them.
+//! Every candidate goes to the stash (or, during its turn, the queue) of its smaller
+//! endpoint's cell, whichever cell's collapse made it, so no edge is lost between rounds;
+//! one whose cell already had its turn in this round waits for the next. Within a cell the
+//! order is the exact greedy one, across cells the collapses of a round cost at most its
+//! threshold, and each round's threshold is 4-6x the previous one's (the median of the costs
+//! left, on igea-loop-1m), so the order is greedy up to that band. The last 8x of the
+//! faces, where the collapses that shape the result are made, come from the global queue in
+//! exact order (`LOCAL_UNTIL` says why 8 and not 4). A cell's first queue is planned when
+//! the first round reaches it, so that planning its edges brings its data in; later turns
+//! warm a cell up with prefetches of its members' records, lists and faces (independent
+//! loads, which overlap) before its collapses read them. One queue at a time, built for the
+//! turn and drained after it, keeps the queue's storage in cache too: with a queue per cell,
+//! growing ~260 queues' buckets in fresh memory (reallocations, fresh allocator pages, first
+//! touch) took about 7 % of the run, and the peak memory was 396 MB against 303 MB now.
+//!
+//! Quality, `scripts/sweep_decimation.py` on igea-loop-1m (geometric means of the ratios to
+//! pymeshlab's Hausdorff distances, full to coarse and coarse to full, mean / max), local
+//! rounds against exact greedy: over 4000-6000 faces (5 targets) 0.790 / 0.799 and 0.795 /
+//! 0.789 against 0.783 / 0.790 and 0.788 / 0.719; over 18000-22000 (3 targets) 0.745 /
+//! 0.781 and 0.755 / 0.777 against 0.743 / 0.795 and 0.751 / 0.765; the worst single ratio
+//! 0.905 (the coarse-to-full maximum at 5000 faces). The means move by under 1 %, the maxima
+//! within the spread that any change of order gives. On the pebble cut into 40 cells the
+//! mean distance is within 0.3 % of exact greedy's (tested).
 //!
 //! `Params::exact_greedy` turns the rounds off. Everything stays deterministic: the cells,
 //! the thresholds and the order of the cells depend on the positions and the numbering only.
@@ -61,11 +71,16 @@
 //! linear searches in re-queueing, no counting pass in the list merge: 0.91x the time of the
 //! previous build (median of 8 alternated pairs, 1 thread).
 //!
-//! Where it stands (2026-12-17, `scripts/compare_decimation.py --rounds 7`, 1 thread): to
-//! 5000 faces 1.26x fast-simplification's time cold and 1.24x warm, to 20000 1.03x and 1.38x.
-//! What remains is the loop's latency chain in greedy cost order (random in space), which
-//! fast-simplification's in-memory-order threshold sweeps avoid at the price of 4-5x larger
-//! Hausdorff maxima.
+//! Where it stands (2026-12-17 10:55-11:02, `scripts/compare_decimation.py --rounds 7`, 1
+//! thread), as a ratio to fast-simplification's time, cold / warm: igea-loop-1m to 5000
+//! faces 0.76 / 0.78, to 20000 0.79 / 0.77, the bunny at 1 % 0.72 / 0.83, rocker-arm at 1 %
+//! 1.10 / 1.20 (calls of 36-54 ms). Exact greedy took 1.26 / 1.24 and 1.03 / 1.38 on
+//! igea-loop-1m that morning: its loop's chain of dependent loads in greedy cost order
+//! (random in space) is what the local rounds avoid. The small meshes run exact greedy (their
+//! data fit in the last-level cache, and local rounds measured no faster on rocker-arm); there
+//! the loop is compute-bound at about 2.7 us per collapse, where fast-simplification's
+//! threshold sweeps do less per collapse (no history, no guards beyond a flip test, no
+//! polish) and make Hausdorff maxima 4-5x cubist's on igea-loop-1m.
 //!
 //! First touch of fresh memory: on this machine (a virtual machine whose host backs guest
 //! pages lazily) the kernel zeroes fresh pages at under 1 GB/s, so a process's first
@@ -156,8 +171,9 @@ const MAX_PASSES: usize = 6;
 /// the global queue makes the rest, in exact greedy order. With 4 the coarse-to-full
 /// Hausdorff maximum on igea-loop-1m came out above exact greedy's at most targets (geometric
 /// mean of the ratios to pymeshlab's over 4000-6000 faces 0.819 against 0.719, over
-/// 18000-22000 0.823 against 0.765); with 8 it is 0.766 and 0.777, the means unchanged, for
-/// 0-7 % more time.
+/// 18000-22000 0.823 against 0.765, one target at 0.995); with 8 it was 0.766 and 0.777, the
+/// means unchanged, for 0-7 % more time (measured before the stashes, which changed the
+/// order of ties: 0.789 and 0.777 since).
 const LOCAL_UNTIL: usize = 8;
 
 /// Each local round collapses up to this quantile of the current candidates' costs.
@@ -442,7 +458,7 @@ impl State {
             .with_min_len(1024)
             .map_init(Fan::default, |fan, v| {
                 // The fan analysis reads the faces only.
-                prefetch_faces_ahead(&adj, &faces, v, n);
+                prefetch_faces_ahead(&adj, &faces, in_order(n), v);
                 let (manifold, boundary) = fan.analyse(v, adj.faces_of(v), &faces);
                 Vertex {
                     pos: pos[v],
@@ -541,7 +557,7 @@ impl State {
                 let mut out = Vec::with_capacity(3 * BLOCK);
                 let mut neighbours = Vec::new();
                 for v in (b * BLOCK) as u32..n.min((b + 1) * BLOCK) as u32 {
-                    prefetch_sweep(&self.adj, &self.faces, v as usize, n, |c| {
+                    prefetch_sweep(&self.adj, &self.faces, in_order(n), v as usize, |c| {
                         self.prefetch_vertex(c as usize)
                     });
                     if self.verts[v as usize].locked || !self.vertex_alive[v as usize] {
@@ -692,9 +708,9 @@ impl State {
     /// The local rounds (see the module doc): while the mesh has more than [`LOCAL_UNTIL`]
     /// times the target's faces, each round takes a cost threshold (a quantile of a sample of
     /// the current candidates' costs) and decimates the cells one after the other, each
-    /// greedily from its own queue up to the threshold. Every candidate lives in the queue of
-    /// its smaller endpoint's cell, so none is lost between rounds. Returns the number of
-    /// rounds and the candidates left, for the global queue (`None` when no round ran).
+    /// greedily from its own queue up to the threshold. Every candidate goes to its smaller
+    /// endpoint's cell, so none is lost between rounds. Returns the number of rounds and the
+    /// candidates left, for the global queue (`None` when no round ran).
     fn local_rounds(
         &mut self,
         local: Local,
@@ -762,7 +778,7 @@ impl State {
         let mut candidates = Vec::with_capacity(3 * members.len());
         let mut neighbours = Vec::new();
         for (i, &v) in members.iter().enumerate() {
-            prefetch_sweep_in(&self.adj, &self.faces, members, i, |c| self.prefetch_vertex(c as usize));
+            prefetch_sweep(&self.adj, &self.faces, in_list(members), i, |c| self.prefetch_vertex(c as usize));
             if !self.verts[v as usize].locked && self.vertex_alive[v as usize] {
                 neighbours_above(&self.adj, &self.faces, v, &mut neighbours);
                 candidates.extend(neighbours.iter().filter_map(|&u| self.candidate(v, u)));
@@ -775,7 +791,7 @@ impl State {
     /// their cell are about to read, in a sweep of independent loads.
     fn warm_up(&self, members: &[u32]) {
         for i in 0..members.len() {
-            prefetch_sweep_in(&self.adj, &self.faces, members, i, |c| self.prefetch_vertex(c as usize));
+            prefetch_sweep(&self.adj, &self.faces, in_list(members), i, |c| self.prefetch_vertex(c as usize));
         }
     }
 
@@ -1031,67 +1047,36 @@ impl State {
 /// The distinct neighbours of `v` above `v`, into `out`, in fan order (of first appearance).
 #[inline]
 fn neighbours_above(adj: &Adjacency, faces: &[[u32; 3]], v: u32, out: &mut Vec<u32>) {
-    neighbours_where(adj, faces, v, out, |u| u > v);
-}
-
-/// The distinct neighbours `u` of `v` with `keep(u)`, into `out`, in fan order (of first
-/// appearance).
-#[inline]
-fn neighbours_where(
-    adj: &Adjacency,
-    faces: &[[u32; 3]],
-    v: u32,
-    out: &mut Vec<u32>,
-    keep: impl Fn(u32) -> bool,
-) {
     out.clear();
     for &fi in adj.faces_of(v as usize) {
         for &u in &faces[fi as usize] {
-            // A fan has a handful of neighbours: a linear search beats marking them.
-            if u != v && keep(u) && !out.contains(&u) {
+            // A fan has a handful of neighbours, half of them above `v`: a linear search beats
+            // marking them.
+            if u > v && !out.contains(&u) {
                 out.push(u);
             }
         }
     }
 }
 
-/// Prefetching for a sweep over the vertices in order that reads, at each vertex, its faces
-/// and data of their corners: at vertex `v` the faces of vertex `v + 16` are prefetched, and
-/// `corner` is called on the corners of the faces of `v + 8`, whose faces were prefetched
-/// eight vertices earlier. The lists themselves come in order, which the hardware
-/// prefetcher follows; the faces and corners of a scan's vertices are scattered.
+/// Prefetching for a sweep over a sequence of vertices (`vertex_at(k)`, the `k`-th, `None`
+/// past the end) that reads, at each vertex, its faces and data of their corners: at the
+/// `i`-th vertex the faces of the `i + 16`-th are prefetched, and `corner` is called on the
+/// corners of the faces of the `i + 8`-th, whose faces were prefetched eight vertices
+/// earlier. The lists themselves come in order (the vertices are increasing), which the
+/// hardware prefetcher follows; the faces and corners of a scan's vertices are scattered.
 #[inline]
-fn prefetch_sweep(adj: &Adjacency, faces: &[[u32; 3]], v: usize, n: usize, mut corner: impl FnMut(u32)) {
-    const NEAR: usize = 8;
-    prefetch_faces_ahead(adj, faces, v, n);
-    if v + NEAR < n {
-        for &fi in adj.faces_of(v + NEAR) {
-            for &c in &faces[fi as usize] {
-                corner(c);
-            }
-        }
-    }
-}
-
-/// [`prefetch_sweep`] for a sweep over the vertices `members` (at position `i`) instead of
-/// all vertices in order.
-#[inline]
-fn prefetch_sweep_in(
+fn prefetch_sweep(
     adj: &Adjacency,
     faces: &[[u32; 3]],
-    members: &[u32],
+    vertex_at: impl Fn(usize) -> Option<usize>,
     i: usize,
     mut corner: impl FnMut(u32),
 ) {
     const NEAR: usize = 8;
-    const FAR: usize = 16;
-    if let Some(&v) = members.get(i + FAR) {
-        for &fi in adj.faces_of(v as usize) {
-            prefetch(&faces[fi as usize]);
-        }
-    }
-    if let Some(&v) = members.get(i + NEAR) {
-        for &fi in adj.faces_of(v as usize) {
+    prefetch_faces_ahead(adj, faces, &vertex_at, i);
+    if let Some(v) = vertex_at(i + NEAR) {
+        for &fi in adj.faces_of(v) {
             for &c in &faces[fi as usize] {
                 corner(c);
             }
@@ -1099,16 +1084,33 @@ fn prefetch_sweep_in(
     }
 }
 
-/// The first stage of [`prefetch_sweep`] alone, for a sweep that reads only the faces: at
-/// vertex `v`, prefetches the faces of vertex `v + 16`.
+/// The first stage of [`prefetch_sweep`] alone, for a sweep that reads only the faces: at the
+/// `i`-th vertex, prefetches the faces of the `i + 16`-th.
 #[inline]
-fn prefetch_faces_ahead(adj: &Adjacency, faces: &[[u32; 3]], v: usize, n: usize) {
+fn prefetch_faces_ahead(
+    adj: &Adjacency,
+    faces: &[[u32; 3]],
+    vertex_at: impl Fn(usize) -> Option<usize>,
+    i: usize,
+) {
     const FAR: usize = 16;
-    if v + FAR < n {
-        for &fi in adj.faces_of(v + FAR) {
+    if let Some(v) = vertex_at(i + FAR) {
+        for &fi in adj.faces_of(v) {
             prefetch(&faces[fi as usize]);
         }
     }
+}
+
+/// The `k`-th vertex of a sweep over all `n` in order, for [`prefetch_sweep`].
+#[inline]
+fn in_order(n: usize) -> impl Fn(usize) -> Option<usize> {
+    move |k| (k < n).then_some(k)
+}
+
+/// The `k`-th vertex of a sweep over `members`, for [`prefetch_sweep`].
+#[inline]
+fn in_list(members: &[u32]) -> impl Fn(usize) -> Option<usize> + '_ {
+    |k| members.get(k).map(|&v| v as usize)
 }
 
 /// The area-weighted plane quadric of a face [GH97, section 6.2]; `None` for a degenerate face.

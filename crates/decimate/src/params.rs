@@ -71,7 +71,8 @@ pub struct Params {
     /// the face target, and only the rest from the one global queue (see the `decimate`
     /// module). Greedy order is random in space and a large mesh's data do not fit in the
     /// caches; the rounds keep each collapse's data in cache and took igea-loop-1m to 5000
-    /// faces from 1.24x fast-simplification's time to 0.94x, at the same Hausdorff mean.
+    /// faces from 1.24x fast-simplification's time to 0.78x (second calls in a process,
+    /// single-threaded), at the same Hausdorff means.
     pub exact_greedy: bool,
 }
 
