@@ -51,7 +51,8 @@
 //! 0.781 and 0.755 / 0.777 against 0.743 / 0.795 and 0.751 / 0.765; the worst single ratio
 //! 0.905 (the coarse-to-full maximum at 5000 faces). The means move by under 1 %, the maxima
 //! within the spread that any change of order gives. On the pebble cut into 40 cells the
-//! mean distance is within 0.3 % of exact greedy's (tested).
+//! mean distance from the input to the coarse mesh is 2 % below exact greedy's (the test
+//! allows 5 % above).
 //!
 //! `Params::exact_greedy` turns the rounds off. Everything stays deterministic: the cells,
 //! the thresholds and the order of the cells depend on the positions and the numbering only.
@@ -1278,28 +1279,11 @@ mod tests {
 
     /// Mean distance from `full`'s vertices to the nearest face of `coarse` (brute force).
     fn mean_distance(full: &TriMesh, coarse: &TriMesh) -> f64 {
-        let point_triangle = |p: Vec3, [a, b, c]: [Vec3; 3]| {
-            let n = cross(sub(b, a), sub(c, a));
-            let inside =
-                [(a, b), (b, c), (c, a)].iter().all(|&(u, v)| dot(cross(sub(v, u), sub(p, u)), n) >= 0.0);
-            if dot(n, n) > 0.0 && inside {
-                return dot(sub(p, a), n).abs() / dot(n, n).sqrt();
-            }
-            let segment = |u: Vec3, v: Vec3| {
-                let (e, w) = (sub(v, u), sub(p, u));
-                let t = if dot(e, e) > 0.0 { (dot(w, e) / dot(e, e)).clamp(0.0, 1.0) } else { 0.0 };
-                let d = sub(w, scale(e, t));
-                dot(d, d).sqrt()
-            };
-            segment(a, b).min(segment(b, c)).min(segment(c, a))
-        };
         let tris: Vec<[Vec3; 3]> = (0..coarse.n_faces()).map(|f| coarse.face_positions(f)).collect();
-        let total: f64 = full
-            .positions()
-            .iter()
-            .map(|&p| tris.iter().map(|&t| point_triangle(p, t)).fold(f64::INFINITY, f64::min))
-            .sum();
-        total / full.n_vertices() as f64
+        let nearest = |p: Vec3| {
+            tris.iter().map(|&t| crate::polish::closest_on_triangle(p, t).0).fold(f64::INFINITY, f64::min)
+        };
+        full.positions().iter().map(|&p| nearest(p).sqrt()).sum::<f64>() / full.n_vertices() as f64
     }
 
     #[test]

@@ -332,7 +332,7 @@ impl System {
 
 /// Squared distance from `p` to triangle `t` and the barycentric coordinates of the closest
 /// point [Ericson, Real-Time Collision Detection, 5.1.5].
-fn closest_on_triangle(p: Vec3, [a, b, c]: [Vec3; 3]) -> (f64, [f64; 3]) {
+pub(crate) fn closest_on_triangle(p: Vec3, [a, b, c]: [Vec3; 3]) -> (f64, [f64; 3]) {
     let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
     let (d1, d2) = (dot(ab, ap), dot(ac, ap));
     let bary = if d1 <= 0.0 && d2 <= 0.0 {
