@@ -16,13 +16,16 @@
 //! * `guards`: the checks that keep the result manifold and free of flips and slivers
 //!   (link condition, boundary bridges, tetrahedra, normal turn, face quality).
 //! * `queue`: the lazy-invalidation heap.
+//! * `cells`: the Morton-ordered cells of the local rounds, which decimate a large mesh cell
+//!   by cell before the global queue takes over (see `Params::exact_greedy`).
 //! * `polish`: the final fit of the coarse vertices to the input surface [Hoppe et al. 1993],
 //!   written into each vertex's last collapse record.
 //! * `decimate`: the driver; [`Params`], [`Report`], [`Error`].
 //!
 //! Decisions are made in a normalised, grid-rounded frame, so the result does not depend on
-//! the mesh's scale, and the loop is sequential with a total order on candidates, so the
-//! output and history are identical from run to run.
+//! the mesh's scale, and the loop is sequential with a total order on candidates (the cells
+//! and their order depend only on the positions and the numbering), so the output and history
+//! are identical from run to run and at any thread count.
 //!
 //! ```
 //! use cubist_decimate::{decimate, Params};
