@@ -75,13 +75,26 @@
 //! Where it stands (2026-12-17 10:55-11:02, `scripts/compare_decimation.py --rounds 7`, 1
 //! thread), as a ratio to fast-simplification's time, cold / warm: igea-loop-1m to 5000
 //! faces 0.76 / 0.78, to 20000 0.79 / 0.77, the bunny at 1 % 0.72 / 0.83, rocker-arm at 1 %
-//! 1.10 / 1.20 (calls of 36-54 ms). Exact greedy took 1.26 / 1.24 and 1.03 / 1.38 on
-//! igea-loop-1m that morning: its loop's chain of dependent loads in greedy cost order
-//! (random in space) is what the local rounds avoid. The small meshes run exact greedy (their
-//! data fit in the last-level cache, and local rounds measured no faster on rocker-arm); there
-//! the loop is compute-bound at about 2.7 us per collapse, where fast-simplification's
+//! 1.10 / 1.20 (calls of 36-54 ms); the same build again at 12:15-12:22: 0.72 / 0.79, 0.72 /
+//! 0.75, 0.86 / 0.85 and 1.02 / 1.34 (rocker-arm 42 / 39 ms against 42 / 32 ms). Exact
+//! greedy took 1.26 / 1.24 and 1.03 / 1.38 on igea-loop-1m that morning: its loop's chain of
+//! dependent loads in greedy cost order (random in space) is what the local rounds avoid.
+//!
+//! The small meshes run exact greedy. On rocker-arm (10,044 vertices, 9,944 collapses) one
+//! call is 122 million instructions (`valgrind --tool=callgrind`, inclusive): `evaluate` 31 %
+//! (the touch, the guards with the link condition's 4 %, the plan), the polish 15 %, `plan`
+//! for the re-queued candidates 11 %, the queue's refills 11 %, `collapse` 10 %; in wall
+//! time the polish is 12 % (`--no-polish` 0.88x, alternated). fast-simplification's
 //! threshold sweeps do less per collapse (no history, no guards beyond a flip test, no
-//! polish) and make Hausdorff maxima 4-5x cubist's on igea-loop-1m.
+//! polish) and make Hausdorff maxima 4-5x cubist's on igea-loop-1m. Rocker-arm's vertex
+//! records (1.3 MB) outgrow a core's 512 KB L2, so even there the touch and the prefetching
+//! pay: without both, 1.06x the time cold and 1.15x warm (8 rounds of A B B A). Tried on
+//! rocker-arm on 2026-12-17 and dropped, none faster beyond the noise: local rounds with
+//! cells of 512-2048 vertices (1.11x the time of 30-call runs, alternated: the rounds'
+//! overhead), and in 8 rounds of A B B A each (cold / warm) every queue bucket reserved at an
+//! eighth of the first candidates (1.02 / 0.99: the cold call's page faults are few),
+//! mimalloc without transparent huge pages (`MIMALLOC_ALLOW_THP=0`: peak RSS 40 -> 12 MB, ten
+//! times the faults, 1.06 / 1.04) or without purging (`MIMALLOC_PURGE_DELAY=-1`, 1.03 / 1.01).
 //!
 //! First touch of fresh memory: on this machine (a virtual machine whose host backs guest
 //! pages lazily) the kernel zeroes fresh pages at under 1 GB/s, so a process's first
