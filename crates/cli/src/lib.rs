@@ -1,6 +1,6 @@
 //! `cubist`: cubic stylization of 3D scans, from the command line.
 //!
-//! The binary is thin: each subcommand in [`commands`] parses its arguments, calls the library
+//! The binary is thin: each subcommand in `commands` parses its arguments, calls the library
 //! crates, and prints. Errors carry their whole cause chain (file, stage, element) and exit
 //! non-zero.
 //!

@@ -1,4 +1,4 @@
-//! The driver: [GH97]'s algorithm box.
+//! The driver: \[GH97\]'s algorithm box.
 //!
 //! ```text
 //! set up: normalise, lock non-manifold vertices, vertex quadrics (faces + boundary penalties),

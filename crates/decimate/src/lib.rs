@@ -1,4 +1,4 @@
-//! Quadric edge-collapse decimation [GH97] that records every collapse, the first stage of
+//! Quadric edge-collapse decimation \[GH97\] that records every collapse, the first stage of
 //! cubist's pipeline (`decimate -> stylize -> upsample`).
 //!
 //! [`decimate()`] collapses the cheapest edge by the Garland-Heckbert quadric error metric
@@ -7,7 +7,7 @@
 //! upsampling stage undoes as vertex splits) and a [`Report`]. The coarse mesh is numbered as
 //! the history's coarse end, so `history.coarse_mesh(input) == coarse`.
 //!
-//! > [GH97] M. Garland and P. S. Heckbert, "Surface simplification using quadric error
+//! > \[GH97\] M. Garland and P. S. Heckbert, "Surface simplification using quadric error
 //! > metrics", SIGGRAPH 1997.
 //!
 //! # Tour

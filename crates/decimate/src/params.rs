@@ -20,7 +20,7 @@ pub struct Params {
     pub target_ratio: Option<f64>,
     /// Refuse every collapse whose error exceeds this, as a distance relative to the
     /// bounding-box diagonal (the error is the root of the area-weighted mean squared
-    /// distance from the new position to the planes accumulated in its quadric, [GH97]'s
+    /// distance from the new position to the planes accumulated in its quadric, \[GH97\]'s
     /// `Delta(v)` divided by the quadric's total weight). `> 0`; default `None`.
     pub max_error_rel: Option<f64>,
     /// Keep boundary vertices exactly where they are: no boundary edge collapses, and an
@@ -35,7 +35,7 @@ pub struct Params {
     pub boundary_weight: f64,
     /// Place the merged vertex at the quadric's minimiser when the system is well conditioned
     /// (otherwise at the best of the two endpoints and the midpoint). Default `true` (as
-    /// [GH97] and MeshLab's `OptimalPlacement`).
+    /// \[GH97\] and MeshLab's `OptimalPlacement`).
     pub optimal_placement: bool,
     /// Refuse a collapse when a surviving face's normal would turn by more than this angle,
     /// in degrees, `(0, 180]`. Default `60`: a fold-over turns a normal by 180 degrees and
@@ -65,7 +65,7 @@ pub struct Params {
     /// collapse and the end sees its fitted position beside its neighbours' earlier ones,
     /// which the guards did not check. With `false` every level meets them exactly.
     pub polish: bool,
-    /// Collapse in the exact greedy order of [GH97] everywhere: always the cheapest edge of
+    /// Collapse in the exact greedy order of \[GH97\] everywhere: always the cheapest edge of
     /// the whole mesh. Default `false`: a mesh of 2^17 vertices or more is first decimated
     /// in local rounds, cell by cell, each round up to a cost threshold, down to eight times
     /// the face target, and only the rest from the one global queue (see the `decimate`

@@ -1,7 +1,7 @@
 //! The final fit of the coarse positions to the input surface.
 //!
 //! Quadric placement puts each merged vertex where the sum of squared distances *from the
-//! vertex* to its accumulated planes is least [GH97]. The Hausdorff distance measures the
+//! vertex* to its accumulated planes is least \[GH97\]. The Hausdorff distance measures the
 //! other way round: from points of the input *to the coarse triangles*, whose interiors
 //! interpolate their corners. The polish moves the coarse vertices to minimise that,
 //! [Hoppe et al. 1993]'s distance energy with the correspondence held fixed:

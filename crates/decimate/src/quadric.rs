@@ -1,4 +1,4 @@
-//! Garland-Heckbert error quadrics [GH97] and the optimal placement of a collapsed vertex.
+//! Garland-Heckbert error quadrics \[GH97\] and the optimal placement of a collapsed vertex.
 //!
 //! A plane `n . x + d = 0` (unit `n`) gives the quadric `Q = w (n, d)(n, d)^T`, a symmetric 4x4
 //! matrix stored as its upper triangle in ten `f64`s:

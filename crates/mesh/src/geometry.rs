@@ -45,7 +45,7 @@ pub fn face_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
 }
 
 /// Area-weighted unit vertex normals: the normalised sum of the incident faces' area vectors
-/// (the `n_i` of [LJ19] eq. 1). A vertex with no faces or cancelling faces gets `[0, 0, 0]`.
+/// (the `n_i` of \[LJ19\] eq. 1). A vertex with no faces or cancelling faces gets `[0, 0, 0]`.
 pub fn vertex_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
     let mut acc = vec![[0.0; 3]; mesh.n_vertices()];
     for (fi, f) in mesh.faces().iter().enumerate() {
@@ -60,7 +60,7 @@ pub fn vertex_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
     acc.into_iter().map(|n| normalized(n).unwrap_or([0.0; 3])).collect()
 }
 
-/// Barycentric vertex areas: one third of the area of each incident face (the `a_i` of [LJ19]).
+/// Barycentric vertex areas: one third of the area of each incident face (the `a_i` of \[LJ19\]).
 pub fn barycentric_areas(mesh: &TriMesh) -> Vec<f64> {
     let mut area = vec![0.0; mesh.n_vertices()];
     for (fi, f) in mesh.faces().iter().enumerate() {

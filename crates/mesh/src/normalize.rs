@@ -1,6 +1,6 @@
 //! The reference implementation's normalisation and its inverse.
 //!
-//! [LJ19]'s program translates by the per-axis minimum, divides by the largest bounding-box side
+//! \[LJ19\]'s program translates by the per-axis minimum, divides by the largest bounding-box side
 //! and subtracts the vertex mean; its `lambda`, `rho` and `ABSTOL` are tuned for that frame. The
 //! three steps compose to one similarity `q = (p - center) / scale`, stored here so the inverse
 //! brings a result back to the input's own frame.

@@ -7,7 +7,7 @@ use crate::Error;
 /// Invariants, checked by [`TriMesh::new`] and kept by every method: every coordinate is finite,
 /// every face index is `< positions.len()`, and the vertex count fits a `u32`. Nothing else is
 /// assumed: faces may be degenerate, duplicated or non-manifold, and vertices may be
-/// unreferenced. Those are what [`crate::clean`] removes and [`crate::Topology`] reports.
+/// unreferenced. Those are what [`crate::clean()`] removes and [`crate::Topology`] reports.
 ///
 /// Derived data (adjacency, edges, normals) is never cached in here; build it with
 /// [`crate::VertexFaces::new`], [`crate::Edges::new`] and the functions of [`crate::geometry`].

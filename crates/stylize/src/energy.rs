@@ -1,4 +1,4 @@
-//! The cubic stylization energy [LJ19] eq. 1 in the normalised frame:
+//! The cubic stylization energy \[LJ19\] eq. 1 in the normalised frame:
 //!
 //! ```text
 //! E(U, R) = sum_i 1/2 tr((R_i D_i - D~_i) W_i (R_i D_i - D~_i)^T) + kappa_i penalty(split(R_i n_i))
@@ -8,7 +8,7 @@
 //! controls `penalty(split(R n)) = |R n|_1`).
 //!
 //! The ARAP part is evaluated in closed form from quantities the iteration already has (see
-//! [`crate::stencil`]): `E_arap = 3/2 (A + U^T L U) - 3 U . b(R)`, an O(nnz) pass instead of
+//! the `stencil` module): `E_arap = 3/2 (A + U^T L U) - 3 U . b(R)`, an O(nnz) pass instead of
 //! re-forming every vertex's spokes and rims; right after a global step
 //! [`arap_energy_solved`] uses `L' U = b` to make it O(n). [`arap_energy_direct`] is the literal sum, kept
 //! as the test oracle.

@@ -1,4 +1,4 @@
-//! The global step [LJ19] section 4.2 ([SA07] eq. 9): with the rotations fixed, the deformed
+//! The global step \[LJ19\] section 4.2 ([SA07] eq. 9): with the rotations fixed, the deformed
 //! positions minimise the ARAP energy, i.e. solve
 //!
 //! ```text

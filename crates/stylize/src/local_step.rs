@@ -1,5 +1,5 @@
-//! The local step [LJ19] section 4.1: per vertex, `R_i = argmin_R E_i(R)` with the deformed
-//! positions fixed, by ADMM on the split `z = split(R_i n_i)` ([LJ19] eqs. 6-9, [B11] with
+//! The local step \[LJ19\] section 4.1: per vertex, `R_i = argmin_R E_i(R)` with the deformed
+//! positions fixed, by ADMM on the split `z = split(R_i n_i)` (\[LJ19\] eqs. 6-9, \[B11\] with
 //! residual balancing), exactly as algorithms.md states it.
 //!
 //! Symbols -> Rust: `R_i` -> `VertexState::r` (3x3), `z`, `u` -> `VertexState::z`, `::u`

@@ -24,30 +24,30 @@ use serde::Deserialize;
 use crate::rotation::{self, Mat3};
 use crate::{Error, Polyhedron};
 
-/// Parameters of cubic stylization [LJ19]. `Default` is what the authors' command-line
+/// Parameters of cubic stylization \[LJ19\]. `Default` is what the authors' command-line
 /// program effectively runs with (algorithms.md section 1, "Reference defaults").
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Params {
-    /// Cubeness weight `lambda` of [LJ19] eq. 1: 0 keeps the shape (pure ARAP), larger values
+    /// Cubeness weight `lambda` of \[LJ19\] eq. 1: 0 keeps the shape (pure ARAP), larger values
     /// make it more cubic. Dimensionless in the reference's normalised frame (largest
     /// bounding-box side 1), so the same value means the same on any scale. Range `[0, inf)`,
     /// useful `0..~1`. Default 0.2, the reference's.
     pub lambda: f64,
-    /// Initial ADMM penalty `rho` of every vertex ([B11] section 3.4.1). Range `(0, inf)`.
+    /// Initial ADMM penalty `rho` of every vertex (\[B11\] section 3.4.1). Range `(0, inf)`.
     /// Default `1e-3`, the reference's; it adapts by residual balancing.
     pub rho0: f64,
-    /// Absolute ADMM tolerance `ABSTOL` ([B11] eq. 3.12). Range `(0, inf)`. Default `1e-5`,
+    /// Absolute ADMM tolerance `ABSTOL` (\[B11\] eq. 3.12). Range `(0, inf)`. Default `1e-5`,
     /// the reference's.
     pub abstol: f64,
-    /// Relative ADMM tolerance `RELTOL` ([B11] eq. 3.12). Range `(0, inf)`. Default `1e-3`,
+    /// Relative ADMM tolerance `RELTOL` (\[B11\] eq. 3.12). Range `(0, inf)`. Default `1e-3`,
     /// the reference's.
     pub reltol: f64,
-    /// Residual-balancing ratio `mu` ([B11] eq. 3.13): `rho` changes when one residual exceeds
-    /// `mu` times the other. Range `(1, inf)`. Default 10, the reference's (and [B11]'s).
+    /// Residual-balancing ratio `mu` (\[B11\] eq. 3.13): `rho` changes when one residual exceeds
+    /// `mu` times the other. Range `(1, inf)`. Default 10, the reference's (and \[B11\]'s).
     pub mu: f64,
-    /// Residual-balancing factor `tau` ([B11] eq. 3.13) by which `rho` grows or shrinks.
-    /// Range `(1, inf)`. Default 2, the reference's (and [B11]'s).
+    /// Residual-balancing factor `tau` (\[B11\] eq. 3.13) by which `rho` grows or shrinks.
+    /// Range `(1, inf)`. Default 2, the reference's (and \[B11\]'s).
     pub tau: f64,
     /// Cap on ADMM iterations per vertex per local step. Range `>= 1`. Default 100, the
     /// reference's. A vertex that hits it keeps its previous rotation unless the last iterate
@@ -59,27 +59,27 @@ pub struct Params {
     /// all coordinates). Range `(0, 1)`. Default `1e-3`, the reference's.
     pub reldv_tolerance: f64,
     /// Per-axis weights `(w_x, w_y, w_z)` of the cubeness term `lambda a_i sum_k w_k |(Q^T R_i
-    /// n_i)_k|` ([LJ19] section 5, "per-axis"): a smaller weight lets that axis stay round.
-    /// Each in `[0, inf)`. Default `[1, 1, 1]` (the plain 1-norm of [LJ19] eq. 1).
+    /// n_i)_k|` (\[LJ19\] section 5, "per-axis"): a smaller weight lets that axis stay round.
+    /// Each in `[0, inf)`. Default `[1, 1, 1]` (the plain 1-norm of \[LJ19\] eq. 1).
     pub axis_weights: [f64; 3],
-    /// A painted per-vertex `lambda_i` ([LJ19] section 5): one value `>= 0` per input vertex,
+    /// A painted per-vertex `lambda_i` (\[LJ19\] section 5): one value `>= 0` per input vertex,
     /// replacing the global [`Params::lambda`] (regions then blend on top). Default `None`.
     pub lambda_map: Option<Vec<f64>>,
     /// Regions with their own `lambda` and orientation, applied in order (see [`Region`]).
     /// Default none.
     pub regions: Vec<Region>,
-    /// The cube's frame `Q` ([LJ19] section 5, "orientation"): the columns of `Q` are the
+    /// The cube's frame `Q` (\[LJ19\] section 5, "orientation"): the columns of `Q` are the
     /// axes the normals are pulled to, in the input's frame. Default the identity (the
     /// reference aligns with the coordinate axes).
     pub orientation: Orientation,
     /// The target polyhedron `B` of the generalised term `lambda a_i |B Q^T R_i n_i|_1`
-    /// ([LJ19] section 5, "polyhedral stylization"): a built-in name or a list of normals (see
+    /// (\[LJ19\] section 5, "polyhedral stylization"): a built-in name or a list of normals (see
     /// [`Polyhedron`]). Default `"cube"` (`B = I`, the paper's eq. 1).
     pub target: Polyhedron,
     /// Per-vertex integer labels for [`Selection::Label`] regions (for example a segmentation
     /// file read by the command line): one per input vertex. Default `None`.
     pub labels: Option<Vec<u32>>,
-    /// Pinned handles: vertices that stay exactly at their rest positions ([LJ19] section 5).
+    /// Pinned handles: vertices that stay exactly at their rest positions (\[LJ19\] section 5).
     /// Default none (then one vertex per connected component is fixed, which removes only the
     /// translation; see [`Params::gauge`]).
     pub handles: Vec<Handle>,
@@ -92,7 +92,7 @@ pub struct Params {
     /// `true`; at convergence it changes nothing.
     pub monotone: bool,
     /// Treat negative cotangent weights (edges whose two opposite angles sum past 180 degrees,
-    /// common on decimated meshes) as zero. With them the ARAP energy of [LJ19] eq. 1 is not
+    /// common on decimated meshes) as zero. With them the ARAP energy of \[LJ19\] eq. 1 is not
     /// bounded below and a vertex can shoot out along an obtuse fan (seen on the bunny
     /// decimated to 2k faces: negative total ARAP energy and a spike). The reference keeps
     /// them; default `false` so that results match the reference, and the pipeline turns it
@@ -111,7 +111,7 @@ pub struct Params {
 }
 
 /// The translation of a connected component without a handle (its gauge: the energy of
-/// [LJ19] eq. 1 and the local step see only edge vectors, and the component's pinned vertex
+/// \[LJ19\] eq. 1 and the local step see only edge vectors, and the component's pinned vertex
 /// only makes the global step's system definite).
 ///
 /// The choice translates the component's result and changes nothing else: the iteration runs
@@ -352,7 +352,7 @@ pub enum Handle {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Acceleration {
-    /// The plain local-global iteration of [LJ19].
+    /// The plain local-global iteration of \[LJ19\].
     #[default]
     None,
     /// Anderson acceleration (type II) over the last `m` iterates of the deformed positions,

@@ -1,4 +1,4 @@
-//! Target polyhedra for the generalised cubeness term `lambda_i a_i |B R_i n_i|_1` ([LJ19]
+//! Target polyhedra for the generalised cubeness term `lambda_i a_i |B R_i n_i|_1` (\[LJ19\]
 //! section 5, "polyhedral stylization"; eq. 1 with the 1-norm of `R_i n_i` replaced by that of
 //! `B R_i n_i`).
 //!

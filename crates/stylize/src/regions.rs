@@ -1,4 +1,4 @@
-//! Per-vertex controls from the regions ([LJ19] section 5, "non-uniform cubeness" and
+//! Per-vertex controls from the regions (\[LJ19\] section 5, "non-uniform cubeness" and
 //! "local orientation"): each vertex's `lambda_i` and frame `Q_i`, blended across region
 //! borders so that no seam appears.
 //!

@@ -1,5 +1,5 @@
 //! The rotation fit of the local step: `R = argmax_{R in SO(3)} tr(R S)` for a 3x3 `S`
-//! ([LJ19] eq. 6, the orthogonal Procrustes problem with a determinant constraint).
+//! (\[LJ19\] eq. 6, the orthogonal Procrustes problem with a determinant constraint).
 //!
 //! The fast path is Horn's closed-form quaternion method (B. K. P. Horn, "Closed-form solution
 //! of absolute orientation using unit quaternions", JOSA A 4(4), 1987): `tr(R S)` is the
@@ -78,7 +78,7 @@ pub fn fit_rotation_near(s: &Mat3, guess: &Mat3) -> Mat3 {
 }
 
 /// Newton's method for `max tr(R S)` on SO(3) from `guess`; `None` when it does not converge in
-/// [`MAX_REFINE`] steps or meets a point where `A` is not positive definite (so `guess` was
+/// `MAX_REFINE` steps or meets a point where `A` is not positive definite (so `guess` was
 /// not in the basin of the maximum), or `S` is zero or not finite.
 ///
 /// Every critical point of `tr(R S)` is an eigenvector of Horn's `N` and only the top one is a

@@ -1,5 +1,5 @@
 //! The driver: precomputation ([`Stylizer::new`]) and the local-global iteration
-//! ([`Stylizer::run`]), [LJ19] Algorithm 1.
+//! ([`Stylizer::run`]), \[LJ19\] Algorithm 1.
 
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -237,7 +237,7 @@ impl Stylizer {
         }
     }
 
-    /// [`Stylizer::run`] for one concrete target ([LJ19] Algorithm 1).
+    /// [`Stylizer::run`] for one concrete target (\[LJ19\] Algorithm 1).
     fn iterate<T: Target>(
         &self,
         target: &T,

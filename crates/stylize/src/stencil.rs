@@ -1,6 +1,6 @@
 //! The spokes-and-rims operators, precomputed once from the rest mesh.
 //!
-//! Symbols ([LJ19] eq. 1, algorithms.md section 1): for face `f` with corners `c`, the
+//! Symbols (\[LJ19\] eq. 1, algorithms.md section 1): for face `f` with corners `c`, the
 //! half-edge `e = (j, k)` has weight `h_e = w_jk = 1/2 (cot alpha + cot beta)`, the full
 //! cotangent weight of its edge (algorithms.md; this reading reproduces the reference's final
 //! energies to 1e-4, where each face's own half-cotangent gives 4% less), rest vector

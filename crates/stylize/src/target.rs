@@ -1,6 +1,6 @@
 //! The cubeness term and its ADMM splitting: the pluggable part of the local step.
 //!
-//! [LJ19] eq. 1 penalises `lambda_i a_i |R_i n_i|_1`; with the artistic controls (section 5)
+//! \[LJ19\] eq. 1 penalises `lambda_i a_i |R_i n_i|_1`; with the artistic controls (section 5)
 //! this is `kappa_i sum_k w_k |(Q_i^T R_i n_i)_k|` with `kappa_i = lambda_i a_i`, axis weights
 //! `w` and a frame `Q_i`. The ADMM of the local step splits `y = split(R n)` (here
 //! `y = Q^T R n`) and needs four operations on it, which is the [`Target`] trait:
@@ -34,7 +34,7 @@ use crate::rotation::{self, Mat3};
 
 /// A small fixed-size vector for the split variable: `[f64; N]`.
 pub trait SplitVec: Copy + Send + Sync + std::fmt::Debug {
-    /// Number of entries (the `n` of [B11]'s `sqrt(n) ABSTOL` tolerances).
+    /// Number of entries (the `n` of \[B11\]'s `sqrt(n) ABSTOL` tolerances).
     const DIM: usize;
     /// The zero vector.
     fn zero() -> Self;
@@ -111,7 +111,7 @@ pub trait Target: Sync {
     fn penalty(&self, vi: usize, y: Self::Split) -> f64;
 }
 
-/// The per-vertex frames `Q_i` ([LJ19] section 5, "orientation"): the columns of `Q_i` are the
+/// The per-vertex frames `Q_i` (\[LJ19\] section 5, "orientation"): the columns of `Q_i` are the
 /// target's axes in the input frame, and the target sees `Q_i^T R_i n_i`.
 #[derive(Debug, Clone)]
 pub struct Frames {
@@ -185,7 +185,7 @@ impl Frames {
     }
 }
 
-/// The cube: `penalty(y) = sum_k w_k |y_k|` with `y = Q_i^T R n` ([LJ19] eq. 1 with the
+/// The cube: `penalty(y) = sum_k w_k |y_k|` with `y = Q_i^T R n` (\[LJ19\] eq. 1 with the
 /// section 5 controls).
 #[derive(Debug, Clone)]
 pub struct Cube {
@@ -231,7 +231,7 @@ impl Target for Cube {
 
 /// A polyhedron whose `K` normals form a tight frame, `B^T B = c I`: the split is
 /// `y = B Q_i^T R n` (`K` entries), `lift(y) = Q_i B^T y` and the z-step is the plain shrink of
-/// `|y|_1` (issue 7's hint; [LJ19] eqs. 6-9 with `z = B R n`). Tightness is what keeps the
+/// `|y|_1` (issue 7's hint; \[LJ19\] eqs. 6-9 with `z = B R n`). Tightness is what keeps the
 /// R-step a Procrustes problem, `S = D W D~^T + rho n (Q B^T (z - u))^T` (see the module doc).
 ///
 /// Cost per ADMM iteration over the cube: `2 K` 3-dot products for `split` and `lift`, `K`
@@ -307,7 +307,7 @@ impl<const K: usize> Target for TightFrame<K> {
 /// is where ADMM drives it. So after [`PROX_FAST_SWEEPS`] sweeps without convergence it
 /// (1) tests `z* = 0` exactly, `max_m |nu_m . x| / h_m <= t` over the zonotope's facet normals
 /// `nu_m = b_i x b_j` with support `h_m = sum_l |b_l . nu_m|`, and (2) solves exactly for the
-/// current sign pattern of `w` (an active-set step, [`GeneralNormals::polish`]), accepting it
+/// current sign pattern of `w` (an active-set step, `GeneralNormals::polish`), accepting it
 /// only if its duality gap certifies it. Otherwise it sweeps on, up to [`PROX_MAX_SWEEPS`]; a
 /// z-step stopped there keeps its last iterate, whose gap bounds its error, and the local
 /// step's monotone safeguard still keeps the energy from rising.
@@ -560,7 +560,7 @@ impl AnyTarget {
     }
 }
 
-/// `shrink(x, k) = max(x - k, 0) - max(-x - k, 0)` ([B11] section 4.4.3).
+/// `shrink(x, k) = max(x - k, 0) - max(-x - k, 0)` (\[B11\] section 4.4.3).
 #[inline]
 pub fn shrink(x: f64, k: f64) -> f64 {
     (x - k).max(0.0) - (-x - k).max(0.0)

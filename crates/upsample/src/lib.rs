@@ -2,8 +2,8 @@
 //! decimated scan) back to every vertex of the full scan, with the scan's own connectivity.
 //!
 //! After J. Manson and S. Schaefer, *Hierarchical Deformation of Locally Rigid Meshes*,
-//! Computer Graphics Forum 30(8), 2011 [MS11], on the progressive mesh of H. Hoppe,
-//! *Progressive Meshes*, SIGGRAPH 1996 [H96]; algorithms.md section 3.
+//! Computer Graphics Forum 30(8), 2011 \[MS11\], on the progressive mesh of H. Hoppe,
+//! *Progressive Meshes*, SIGGRAPH 1996 \[H96\]; algorithms.md section 3.
 //!
 //! # Where it sits
 //! `decimate` records a [`cubist_mesh::History`] while collapsing the scan to a few thousand

@@ -9,7 +9,7 @@
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum TransformUpdate {
     /// The map and the deformed position of a vertex stay as its last split left them; a split
-    /// changes only the two vertices it creates. This is [MS11]'s placement rule taken
+    /// changes only the two vertices it creates. This is \[MS11\]'s placement rule taken
     /// literally, and the default: it keeps the sharp creases a cubic stylization makes
     /// (measured in the crate docs).
     #[default]
@@ -41,7 +41,7 @@ pub struct Params {
     /// What a vertex's map is once it exists: default [`TransformUpdate::Kept`].
     pub transform: TransformUpdate,
     /// Full-resolution stylization iterations warm-started from the upsampled positions, to add
-    /// what the coarse level could not express ([MS11]'s local re-solve while refining plays
+    /// what the coarse level could not express (\[MS11\]'s local re-solve while refining plays
     /// this role): a count, default `0` (none). Each costs one local and one global step of
     /// `cubist-stylize` on the full mesh, plus one factorisation for the whole refinement.
     pub refine_iterations: usize,

@@ -56,11 +56,11 @@ impl Upsampled {
 pub struct Report {
     /// Vertex splits performed (the history's length).
     pub n_splits: usize,
-    /// Affine fits solved (coarse setup, splits and, with [`TransformUpdate::Refit`], refits).
+    /// Affine fits solved (coarse setup, splits and, with [`crate::TransformUpdate::Refit`], refits).
     pub n_fits: usize,
     /// Fits in which at least one thin direction was regularised towards the prior.
     pub n_regularized: usize,
-    /// Fits whose stencil was a point (to [`FLOOR_REL`]): the prior's linear part was used.
+    /// Fits whose stencil was a point (to `FLOOR_REL`): the prior's linear part was used.
     pub n_degenerate: usize,
     /// Full-resolution stylization iterations run by the refinement.
     pub refine_iterations: usize,

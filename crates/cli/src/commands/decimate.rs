@@ -35,7 +35,7 @@ pub struct Args {
     /// but the last meet the guards exactly, see `cubist_decimate::Params::polish`).
     #[arg(long)]
     pub no_polish: bool,
-    /// Always collapse the cheapest edge of the whole mesh, as [GH97]. By default a mesh of
+    /// Always collapse the cheapest edge of the whole mesh, as \[GH97\]. By default a mesh of
     /// 2^17 vertices or more is first decimated in local rounds, cell by cell, which is faster
     /// and as close to the input (see `cubist_decimate::Params::exact_greedy`).
     #[arg(long)]

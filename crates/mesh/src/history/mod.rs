@@ -1,4 +1,4 @@
-//! The collapse history: a progressive mesh [H96] recorded by the decimation stage and replayed
+//! The collapse history: a progressive mesh \[H96\] recorded by the decimation stage and replayed
 //! backwards, as vertex splits, by the upsampling stage.
 //!
 //! The history is the contract between `cubist-decimate` (which writes it) and
