@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Smoke test of the Python comparison scripts: builds their venv from scripts/requirements.txt,
-# builds the release decimation example they call, and runs the decimation comparison on the
-# shipped demo mesh, checking that every method produced a row.
+# builds the release decimation example they call, runs the decimation comparison on the
+# shipped demo mesh, checking that every method produced a row, and checks that the Hausdorff
+# measure gives the same numbers twice.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -24,4 +25,17 @@ if ! grep -qE "time: cold [0-9.]+, warm [0-9.]+" <<<"$out"; then
     echo "compare_decimation.py printed no cold and warm time ratio" >&2
     exit 1
 fi
-echo "scripts: 1 passed, 0 failed"
+# The Hausdorff measure is reproducible: the same pair measured twice in one script gives the
+# same numbers (MeshLab's sampler is process-wide; see meshmetrics.py).
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+target/release/examples/decimate_file data/pebble.ply "$tmp/pebble-500.ply" --faces 500 >/dev/null
+(cd scripts && ../.venv/bin/python - "$tmp/pebble-500.ply" <<'PY'
+import sys
+from meshmetrics import hausdorff_both_ways
+first, second = (hausdorff_both_ways("../data/pebble.ply", sys.argv[1], 20000) for _ in range(2))
+assert first == second, f"the same pair measured {first} and then {second}"
+assert all(mean > 0 and peak >= mean for mean, peak in first), first
+PY
+)
+echo "scripts: 2 passed, 0 failed"
