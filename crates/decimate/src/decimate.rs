@@ -76,9 +76,11 @@
 //! thread), as a ratio to fast-simplification's time, cold / warm: igea-loop-1m to 5000
 //! faces 0.76 / 0.78, to 20000 0.79 / 0.77, the bunny at 1 % 0.72 / 0.83, rocker-arm at 1 %
 //! 1.10 / 1.20 (calls of 36-54 ms); the same build again at 12:15-12:22: 0.72 / 0.79, 0.72 /
-//! 0.75, 0.86 / 0.85 and 1.02 / 1.34 (rocker-arm 42 / 39 ms against 42 / 32 ms). Exact
-//! greedy took 1.26 / 1.24 and 1.03 / 1.38 on igea-loop-1m that morning: its loop's chain of
-//! dependent loads in greedy cost order (random in space) is what the local rounds avoid.
+//! 0.75, 0.86 / 0.85 and 1.02 / 1.34 (rocker-arm 42 / 39 ms against 42 / 32 ms), and at
+//! 12:44-12:50 0.75 / 0.72, 0.72 / 0.86, 0.80 / 1.07 and 0.91 / 1.35: on the small meshes a
+//! run's ratio moves by 0.2 with the host. Exact greedy took 1.26 / 1.24 and 1.03 / 1.38 on
+//! igea-loop-1m that morning: its loop's chain of dependent loads in greedy cost order
+//! (random in space) is what the local rounds avoid.
 //!
 //! The small meshes run exact greedy. On rocker-arm (10,044 vertices, 9,944 collapses) one
 //! call is 122 million instructions (`valgrind --tool=callgrind`, inclusive): `evaluate` 31 %
