@@ -45,14 +45,15 @@
 //! touch) took about 7 % of the run, and the peak memory was 396 MB against 303 MB now.
 //!
 //! Quality, `scripts/sweep_decimation.py` on igea-loop-1m (geometric means of the ratios to
-//! pymeshlab's Hausdorff distances, full to coarse and coarse to full, mean / max), local
-//! rounds against exact greedy: over 4000-6000 faces (5 targets) 0.790 / 0.799 and 0.795 /
-//! 0.789 against 0.783 / 0.790 and 0.788 / 0.719; over 18000-22000 (3 targets) 0.745 /
-//! 0.781 and 0.755 / 0.777 against 0.743 / 0.795 and 0.751 / 0.765; the worst single ratio
-//! 0.905 (the coarse-to-full maximum at 5000 faces). The means move by under 1 %, the maxima
-//! within the spread that any change of order gives. On the pebble cut into 40 cells the
-//! mean distance from the input to the coarse mesh is 2 % below exact greedy's (the test
-//! allows 5 % above).
+//! pymeshlab's Hausdorff distances, full to coarse and coarse to full, mean / max, each
+//! distance measured in a fresh process; 2026-12-17 13:05-13:17), local rounds against exact
+//! greedy: over 4000-6000 faces (5 targets) 0.790 / 0.786 and 0.796 / 0.770 against 0.783 /
+//! 0.766 and 0.788 / 0.750; over 18000-22000 (3 targets) 0.744 / 0.769 and 0.755 / 0.871
+//! against 0.742 / 0.769 and 0.752 / 0.862; every distance below pymeshlab's at all 16
+//! (target, method) pairs, the worst single ratio 0.974 (exact greedy's 0.981), both the
+//! coarse-to-full maximum. The means move by under 1 %, the maxima within the spread that
+//! any change of order gives. On the pebble cut into 40 cells the mean distance from the
+//! input to the coarse mesh is 2 % below exact greedy's (the test allows 5 % above).
 //!
 //! `Params::exact_greedy` turns the rounds off. Everything stays deterministic: the cells,
 //! the thresholds and the order of the cells depend on the positions and the numbering only.
