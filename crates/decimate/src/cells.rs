@@ -37,7 +37,7 @@ impl Cells {
     /// Groups the vertices at `positions` (normalised frame: the bounding box centred at the
     /// origin, its diagonal 1) into cells of at least `target` vertices each (the last may
     /// hold fewer).
-    pub fn new(positions: impl ExactSizeIterator<Item = Vec3> + Clone, target: usize) -> Self {
+    pub fn new(positions: impl ExactSizeIterator<Item = Vec3>, target: usize) -> Self {
         let n = positions.len();
         let boxes = 1usize << (3 * GRID_BITS);
         let box_of: Vec<u32> = positions.map(|p| morton(p.map(grid_coordinate)) as u32).collect();

@@ -572,17 +572,7 @@ impl State {
             .map(|b| {
                 // A closed mesh has three edges per vertex.
                 let mut out = Vec::with_capacity(3 * BLOCK);
-                let mut neighbours = Vec::new();
-                for v in (b * BLOCK) as u32..n.min((b + 1) * BLOCK) as u32 {
-                    prefetch_sweep(&self.adj, &self.faces, in_order(n), v as usize, |c| {
-                        self.prefetch_vertex(c as usize)
-                    });
-                    if self.verts[v as usize].locked || !self.vertex_alive[v as usize] {
-                        continue;
-                    }
-                    neighbours_above(&self.adj, &self.faces, v, &mut neighbours);
-                    out.extend(neighbours.iter().filter_map(|&u| self.candidate(v, u)));
-                }
+                self.plan_sweep(in_order(n), b * BLOCK..n.min((b + 1) * BLOCK), &mut out);
                 out
             })
             .collect();
@@ -765,11 +755,10 @@ impl State {
                 while *faces_alive > target {
                     let popped = queue.pop_up_to(limit, |d| self.may_be_current(d), |d| self.is_current(d));
                     let Some(d) = popped else { break };
-                    let deleted =
-                        self.try_collapse(d, history, rejected, |e| match cells.of(e.a()) as usize {
-                            t if t == c => queue.push(e),
-                            t => stashes[t].push(e),
-                        });
+                    let deleted = self.try_collapse(d, history, rejected, |e| {
+                        let t = cells.of(e.a()) as usize;
+                        if t == c { queue.push(e) } else { stashes[t].push(e) }
+                    });
                     *faces_alive -= deleted;
                     if deleted > 0 && history.len().is_multiple_of(PROGRESS_EVERY) {
                         progress(history.len());
@@ -793,15 +782,41 @@ impl State {
     /// (increasing), prefetching as [`State::initial_queue`] does.
     fn cell_queue(&self, members: &[u32]) -> Queue {
         let mut candidates = Vec::with_capacity(3 * members.len());
+        self.plan_sweep(in_list(members), 0..members.len(), &mut candidates);
+        Queue::from_blocks(&[candidates])
+    }
+
+    /// Appends to `out` the candidates of the edges above the `i`-th vertex of a sweep
+    /// (`vertex_at`, see [`prefetch_sweep`]) for each `i` in `range`, in order, prefetching
+    /// the vertices ahead.
+    fn plan_sweep(
+        &self,
+        vertex_at: impl Fn(usize) -> Option<usize>,
+        range: std::ops::Range<usize>,
+        out: &mut Vec<Candidate>,
+    ) {
         let mut neighbours = Vec::new();
-        for (i, &v) in members.iter().enumerate() {
-            prefetch_sweep(&self.adj, &self.faces, in_list(members), i, |c| self.prefetch_vertex(c as usize));
-            if !self.verts[v as usize].locked && self.vertex_alive[v as usize] {
-                neighbours_above(&self.adj, &self.faces, v, &mut neighbours);
-                candidates.extend(neighbours.iter().filter_map(|&u| self.candidate(v, u)));
+        for i in range {
+            prefetch_sweep(&self.adj, &self.faces, &vertex_at, i, |c| self.prefetch_vertex(c as usize));
+            if let Some(v) = vertex_at(i) {
+                self.edges_above(v as u32, &mut neighbours, |c| out.push(c));
             }
         }
-        Queue::from_blocks(&[candidates])
+    }
+
+    /// The candidates of the edges from `v` to its neighbours above it, to `push` (none for a
+    /// locked or removed `v`); `neighbours` is scratch.
+    #[inline]
+    fn edges_above(&self, v: u32, neighbours: &mut Vec<u32>, mut push: impl FnMut(Candidate)) {
+        if self.verts[v as usize].locked || !self.vertex_alive[v as usize] {
+            return;
+        }
+        neighbours_above(&self.adj, &self.faces, v, neighbours);
+        for &u in neighbours.iter() {
+            if let Some(c) = self.candidate(v, u) {
+                push(c);
+            }
+        }
     }
 
     /// Prefetches the data of `members` and their faces' corners, which the collapses in
@@ -820,11 +835,7 @@ impl State {
         let mut keys = Vec::new();
         let mut neighbours = Vec::new();
         for v in (0..n).step_by((n / SAMPLE_VERTICES).max(1)) {
-            if self.verts[v].locked || !self.vertex_alive[v] {
-                continue;
-            }
-            neighbours_above(&self.adj, &self.faces, v as u32, &mut neighbours);
-            keys.extend(neighbours.iter().filter_map(|&u| self.candidate(v as u32, u)).map(|c| c.key()));
+            self.edges_above(v as u32, &mut neighbours, |c| keys.push(c.key()));
         }
         let k = ((keys.len().checked_sub(1)?) as f64 * ROUND_QUANTILE) as usize;
         Some(*keys.select_nth_unstable(k).1)
