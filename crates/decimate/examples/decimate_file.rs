@@ -6,7 +6,8 @@
 //! ```
 //!
 //! `--repeat N` decimates N times in the same process and adds `warm_seconds`, the last call's
-//! time: the first call of a process pays for the first touch of every page it allocates
+//! time (and the fastest and the median of the calls after the first, which compare two builds
+//! on a noisy host better than single calls do): the first call of a process pays for the first touch of every page it allocates
 //! (about a quarter of its time on this machine's virtual machine, where zeroing fresh pages
 //! is slow), later calls reuse pages the allocator already has. A library user decimating
 //! many meshes in one process sees the warm time, a command-line user the first.
@@ -53,13 +54,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut out = decimate(&mesh, &params, &mut |_, _| {})?;
     let seconds = start.elapsed().as_secs_f64();
     let cpu = cpu_seconds().zip(cpu_start).map(|(b, a)| b - a);
-    let mut warm = None;
+    let mut warm_calls = Vec::new();
     for _ in 1..repeat.max(1) {
         drop(out);
         let start = Instant::now();
         out = decimate(&mesh, &params, &mut |_, _| {})?;
-        warm = Some(start.elapsed().as_secs_f64());
+        warm_calls.push(start.elapsed().as_secs_f64());
     }
+    let warm = warm_calls.last().copied();
+    warm_calls.sort_by(f64::total_cmp);
+    let warm_min = warm_calls.first().copied();
+    let warm_median = warm_calls.get(warm_calls.len() / 2).copied();
     cubist_io::write_mesh(&output, &out.coarse, &cubist_io::WriteOptions::default())?;
     if let Some(path) = history_path {
         let file = std::io::BufWriter::new(std::fs::File::create(&path)?);
@@ -69,6 +74,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "decimate_seconds": seconds,
         "decimate_cpu_seconds": cpu,
         "warm_seconds": warm,
+        "warm_min_seconds": warm_min,
+        "warm_median_seconds": warm_median,
         "report": out.report,
     });
     println!("{line}");

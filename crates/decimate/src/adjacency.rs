@@ -26,6 +26,8 @@ pub struct Adjacency {
     pool: Vec<u32>,
     /// The low byte of each vertex's version stamp, see [`Adjacency::version_low`].
     low: Vec<u8>,
+    /// Scratch of [`Adjacency::merge`].
+    scratch: Vec<u32>,
 }
 
 impl Adjacency {
@@ -58,7 +60,7 @@ impl Adjacency {
                 }
             }
         }
-        Self { low: vec![0; slots.len()], slots, pool }
+        Self { low: vec![0; slots.len()], slots, pool, scratch: Vec::new() }
     }
 
     /// The faces around `vi`.
@@ -121,11 +123,21 @@ impl Adjacency {
     }
 
     /// Removes face `fi` from `vi`'s list, keeping the order of the rest.
+    ///
+    /// The search goes over the whole list (a fan has a handful of faces) and the shift is a
+    /// plain loop: a search that stops at the face and a call to `memmove` both branch on
+    /// where in the list the face is, which the predictor cannot know.
     pub fn remove(&mut self, vi: usize, fi: u32) {
         let s = self.slots[vi];
         let list = &mut self.pool[s.start as usize..(s.start + s.len) as usize];
-        if let Some(k) = list.iter().position(|&f| f == fi) {
-            list.copy_within(k + 1.., k);
+        let mut at = list.len();
+        for (i, &f) in list.iter().enumerate().rev() {
+            at = if f == fi { i } else { at };
+        }
+        if at < list.len() {
+            for i in at + 1..list.len() {
+                list[i - 1] = list[i];
+            }
             self.slots[vi].len -= 1;
         }
     }
@@ -149,15 +161,33 @@ impl Adjacency {
             self.pool.resize(start + cap, u32::MAX);
             (start, cap)
         };
-        let mut w = w0;
-        for i in (k0..k1).chain(r0..r1) {
-            let f = self.pool[i];
-            if !gone.contains(&f) {
-                self.pool[w] = f;
-                w += 1;
+        // A collapse deletes one or two faces: two comparisons instead of a search.
+        let (g0, g1) = match *gone {
+            [g] => (g, g),
+            [g, h] => (g, h),
+            _ => (u32::MAX, u32::MAX),
+        };
+        let stays = |f: u32| (f != g0) & (f != g1) & (gone.len() <= 2 || !gone.contains(&f));
+        // Through the scratch list, each face written to the next free place, which only a
+        // face that stays takes: no branch on where in the fans the deleted faces are. (In the
+        // pool itself the last write could land past the slot.) Two loops rather than one
+        // over a chained range, whose every step tests which half it is in.
+        let need = (sk.len + sr.len) as usize;
+        if self.scratch.len() < need {
+            self.scratch.resize(need, 0);
+        }
+        let mut w = 0;
+        for range in [k0..k1, r0..r1] {
+            for i in range {
+                let f = self.pool[i];
+                self.scratch[w] = f;
+                w += stays(f) as usize;
             }
         }
-        debug_assert_eq!(w - w0, total, "every face of `gone` is in both lists");
+        debug_assert_eq!(w, total, "every face of `gone` is in both lists");
+        for (to, &f) in self.pool[w0..w0 + total].iter_mut().zip(&self.scratch) {
+            *to = f;
+        }
         self.slots[kept] = Slot { start: w0 as u32, len: total as u32, cap: cap as u32, ..sk };
         self.slots[removed].len = 0;
     }

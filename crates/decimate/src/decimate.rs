@@ -99,6 +99,28 @@
 //! mimalloc without transparent huge pages (`MIMALLOC_ALLOW_THP=0`: peak RSS 40 -> 12 MB, ten
 //! times the faults, 1.06 / 1.04) or without purging (`MIMALLOC_PURGE_DELAY=-1`, 1.03 / 1.01).
 //!
+//! Mispredicted branches (the afternoon of 2026-12-17). `valgrind --tool=callgrind
+//! --branch-sim=yes` on rocker-arm at 1 %, single-threaded, counted 1.24 million mispredicted
+//! conditional branches in the call (fast-simplification's call: 0.59 million, measured as
+//! the difference of two Python runs with and without it): at ~15-20 cycles each, 5-7 ms of
+//! a 35 ms call. Most were tests on a face's corners (does it hold `b`, where is `v`, was this
+//! neighbour seen) and searches with an early exit, whose outcome depends on the order of the
+//! corners and which the predictor cannot learn. These now compute the answer arithmetically
+//! and write to the next free place of a scratch list, which only a kept item takes: the link
+//! condition (`guards::Marks`), the re-queueing's neighbour list, the list of faces to check
+//! in `evaluate`, the corner renaming in `collapse`, `Adjacency::remove` and
+//! `Adjacency::merge`. With smaller changes (an occupancy mask of the queue's buckets, the
+//! polish mapping each input vertex to the frame once and bounding its matches by the plane
+//! distance, no `%` in `around`) the call went from 121.9 to 118.1 million instructions and
+//! from 1.24 to 0.575 million mispredicted branches, the output byte for byte the same
+//! (coarse mesh and history on rocker-arm, the bunny, fandisk, spot, bumpy, igea, cactus,
+//! the Klein bottle, and igea-loop-1m to 5000 and 20000 faces). Time, rounds of A B B A
+//! processes each taking the fastest and the median of 6 calls (`examples/decimate_file.rs
+//! --repeat`): 0.88x / 0.88x on rocker-arm (20 rounds), 0.90x / 0.85x on the bunny (10). On
+//! igea.ply to 5000 faces the mispredicts fell by a third (15.9 to 10.7 million), the
+//! instructions by 0.4 %. A branch-free staleness filter in the queue's refill was tried and
+//! dropped: 3.5 million more instructions for 34,000 fewer mispredicts on rocker-arm.
+//!
 //! First touch of fresh memory: on this machine (a virtual machine whose host backs guest
 //! pages lazily) the kernel zeroes fresh pages at under 1 GB/s, so a process's first
 //! decimation of igea-loop-1m spent 0.44 s of about 1.9 s (`perf record`, `clear_page_erms`)
@@ -253,6 +275,8 @@ struct State {
     frame: Frame,
     // Scratch, reused by every collapse.
     neighbours: Vec<u32>,
+    /// The faces a collapse moves a corner of, and where that corner is in each.
+    moved: Vec<(u32, u32)>,
     fan: Vec<u32>,
     removed_faces: Vec<RemovedFace>,
     gone: Vec<u32>,
@@ -554,6 +578,7 @@ impl State {
             max_error2: params.max_error_rel.map_or(f64::INFINITY, |e| e * e),
             frame,
             neighbours: Vec::new(),
+            moved: Vec::new(),
             fan: Vec::new(),
             removed_faces: Vec::new(),
             gone: Vec::new(),
@@ -610,7 +635,7 @@ impl State {
     /// Placement and cost of collapsing `(a, b)`, `a < b` [GH97, section 4]: the quadric's
     /// minimiser when it is well conditioned, else the best of the endpoints and the midpoint;
     /// a pinned endpoint's position when one is pinned; `None` when both are.
-    #[inline]
+    #[inline(always)]
     fn plan(&self, a: u32, b: u32) -> Option<Plan> {
         let (ai, bi) = (a as usize, b as usize);
         let q = self.verts[ai].q.sum(&self.verts[bi].q);
@@ -650,8 +675,11 @@ impl State {
     fn evaluate(&mut self, a: u32, b: u32) -> Result<(u32, u32, Plan), Guard> {
         let (ai, bi) = (a as usize, b as usize);
         self.touch_surroundings(a, b);
+        // Branch-free tests on the corners, here and below: which faces hold `b` (or `a`), and
+        // where, is a coin toss to the branch predictor.
+        let holds = |f: [u32; 3], v: u32| (f[0] == v) | (f[1] == v) | (f[2] == v);
         let n_shared =
-            self.adj.faces_of(ai).iter().filter(|&&fi| self.faces[fi as usize].contains(&b)).count();
+            self.adj.faces_of(ai).iter().map(|&fi| holds(self.faces[fi as usize], b) as usize).sum();
         if guards::is_boundary_bridge(n_shared, self.verts[ai].boundary, self.verts[bi].boundary) {
             return Err(Guard::BoundaryBridge);
         }
@@ -667,17 +695,27 @@ impl State {
             return Err(Guard::ErrorLimit);
         }
         // The faces that survive with a moved corner: those of `a` without `b` and of `b`
-        // without `a`.
+        // without `a`, listed first (each written to the next free place, which only such a
+        // face takes) with the place of the moving corner.
+        let need = deg_a + deg_b;
+        if self.moved.len() < need {
+            self.moved.resize(need, (0, 0));
+        }
+        let mut n = 0;
         for (v, other) in [(a, b), (b, a)] {
             for &fi in self.adj.faces_of(v as usize) {
                 let f = self.faces[fi as usize];
-                if f.contains(&other) {
-                    continue;
-                }
-                let before = f.map(|c| self.verts[c as usize].pos);
-                let after = f.map(|c| if c == v { plan.position } else { self.verts[c as usize].pos });
-                self.face_check.check(before, after)?;
+                let k = (f[1] == v) as u32 + 2 * (f[2] == v) as u32;
+                self.moved[n] = (fi, k);
+                n += !holds(f, other) as usize;
             }
+        }
+        for &(fi, k) in &self.moved[..n] {
+            let f = self.faces[fi as usize];
+            let before = f.map(|c| self.verts[c as usize].pos);
+            let mut after = before;
+            after[k as usize] = plan.position;
+            self.face_check.check(before, after)?;
         }
         // Keep the endpoint with the larger fan (fewer corners to rename), a pinned one
         // always; ties keep the smaller index.
@@ -915,21 +953,25 @@ impl State {
         let (fa, fb) = (self.adj.faces_of(ai), self.adj.faces_of(bi));
         let (fa, fb) = (&fa[..fa.len().min(MAX)], &fb[..fb.len().min(MAX)]);
         let mut corners = [[0u32; 3]; 2 * MAX];
-        let n = fa.len() + fb.len();
-        for (slot, &fi) in corners.iter_mut().zip(fa.iter().chain(fb)) {
+        let (ca, cb) = corners.split_at_mut(fa.len());
+        for (slot, &fi) in ca.iter_mut().zip(fa) {
             *slot = self.faces[fi as usize];
         }
-        for (k, f) in corners[..n].iter().enumerate() {
-            let (v, other) = if k < fa.len() { (a, b) } else { (b, a) };
-            let (next, third) = around(*f, v).1;
-            let w = &self.verts[next as usize];
-            touch += w.q.m[0] + w.pos[0];
-            stamps = stamps.wrapping_add(self.adj.version(next as usize));
-            // The faces on the edge are deleted from their third corner's list; any other face
-            // reads `v`'s own list again.
-            let t = if third == other { next } else { v };
-            let t = if next == other { third } else { t };
-            stamps = stamps.wrapping_add(self.adj.faces_of(t as usize).first().copied().unwrap_or(0));
+        for (slot, &fi) in cb.iter_mut().zip(fb) {
+            *slot = self.faces[fi as usize];
+        }
+        for (fan, v, other) in [(&ca[..], a, b), (&cb[..fb.len()], b, a)] {
+            for f in fan {
+                let (next, third) = around(*f, v).1;
+                let w = &self.verts[next as usize];
+                touch += w.q.m[0] + w.pos[0];
+                stamps = stamps.wrapping_add(self.adj.version(next as usize));
+                // The faces on the edge are deleted from their third corner's list; any other
+                // face reads `v`'s own list again.
+                let t = if third == other { next } else { v };
+                let t = if next == other { third } else { t };
+                stamps = stamps.wrapping_add(self.adj.faces_of(t as usize).first().copied().unwrap_or(0));
+            }
         }
         std::hint::black_box((touch, stamps));
     }
@@ -942,22 +984,25 @@ impl State {
         self.fan.extend_from_slice(self.adj.faces_of(ri));
         self.removed_faces.clear();
         self.renamed.clear();
+        // The tests on the corners are arithmetic rather than searches with an early exit,
+        // whose branches on the corners' order the predictor cannot learn: `removed` is a
+        // corner of each face of its fan (the lists are exact), and the faces on the edge hold
+        // `kept` and `removed` once each, so their third corner is what the XOR of the three
+        // leaves.
         for &fi in &self.fan {
-            let f = &mut self.faces[fi as usize];
-            if f.contains(&kept) {
-                self.removed_faces.push(RemovedFace { face: fi, corners: *f });
-            } else if let Some(k) = f.iter().position(|&c| c == removed) {
-                f[k] = kept;
+            let f = self.faces[fi as usize];
+            let k = (f[1] == removed) as usize + 2 * (f[2] == removed) as usize;
+            if (f[0] == kept) | (f[1] == kept) | (f[2] == kept) {
+                self.removed_faces.push(RemovedFace { face: fi, corners: f });
+            } else {
+                self.faces[fi as usize][k] = kept;
                 self.renamed.push(fi * 3 + k as u32);
             }
         }
         for r in &self.removed_faces {
             self.face_alive[r.face as usize] = false;
-            for &c in &r.corners {
-                if c != kept && c != removed {
-                    self.adj.remove(c as usize, r.face);
-                }
-            }
+            let [c0, c1, c2] = r.corners;
+            self.adj.remove((c0 ^ c1 ^ c2 ^ kept ^ removed) as usize, r.face);
         }
         // The lists are exact, so the faces to drop from the two fans are the ones just
         // deleted (two, one on a boundary): a search of those instead of a random read of
@@ -999,16 +1044,24 @@ impl State {
         // The distinct neighbours in fan order (of first appearance), deduplicated by marks in
         // the vertex records, which `candidate` reads next anyway, instead of a linear search
         // over the neighbours found so far (re-queueing 0.31 -> 0.27 s on igea-loop-1m).
-        self.neighbours.clear();
+        //
+        // Each corner is written to the next free place, which only a new neighbour takes: no
+        // branch on whether it was seen before (a coin toss to the branch predictor). The
+        // scratch only grows, so that it never needs filling first.
+        let need = 3 * self.adj.degree(v as usize);
+        if self.neighbours.len() < need {
+            self.neighbours.resize(need, 0);
+        }
         self.marks.clear(&mut self.verts);
+        let mut n = 0;
         for &fi in self.adj.faces_of(v as usize) {
             for &u in &self.faces[fi as usize] {
-                if u != v && self.marks.insert(&mut self.verts, u) {
-                    self.neighbours.push(u);
-                }
+                let fresh = (u != v) & self.marks.insert(&mut self.verts, u);
+                self.neighbours[n] = u;
+                n += fresh as usize;
             }
         }
-        for i in 0..self.neighbours.len() {
+        for i in 0..n {
             if let Some(c) = self.candidate(v, self.neighbours[i]) {
                 push(c);
             }
@@ -1251,8 +1304,12 @@ fn is_closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> bool {
 /// meaningless).
 #[inline]
 fn around(f: [u32; 3], v: u32) -> (bool, (u32, u32)) {
+    // `at` is 3 only for a face holding `v` twice, which no face list holds; the tables give
+    // what `(at + 1) % 3` and `(at + 2) % 3` would, without the two remainders.
+    const NEXT: [usize; 4] = [1, 2, 0, 1];
+    const PREV: [usize; 4] = [2, 0, 1, 2];
     let at = (f[1] == v) as usize + 2 * (f[2] == v) as usize;
-    (f[at] == v, (f[(at + 1) % 3], f[(at + 2) % 3]))
+    (f[at.min(2)] == v, (f[NEXT[at]], f[PREV[at]]))
 }
 
 /// Union of two local fan faces; whether they were apart.

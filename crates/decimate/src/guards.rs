@@ -44,27 +44,38 @@ impl Marks {
         self.stamp += 2;
     }
 
-    /// Marks `v`; returns whether it was unmarked.
+    /// Marks `v`; returns whether it was unmarked. Without a branch on the mark (the store
+    /// selects its value): whether a neighbour was seen before is a coin toss to the branch
+    /// predictor.
     #[inline]
     pub fn insert(&mut self, verts: &mut [Vertex], v: u32) -> bool {
         let m = &mut verts[v as usize].mark;
-        let fresh = *m != self.stamp && *m != self.stamp + 1;
-        if fresh {
-            *m = self.stamp;
-        }
+        let fresh = (*m != self.stamp) & (*m != self.stamp + 1);
+        *m = select(fresh, self.stamp, *m);
         fresh
     }
 
-    /// Moves a marked `v` to the second level; returns whether it was on the first.
+    /// Marks `v` on the first level, whatever it was.
     #[inline]
-    pub fn promote(&mut self, verts: &mut [Vertex], v: u32) -> bool {
+    pub fn set(&mut self, verts: &mut [Vertex], v: u32) {
+        verts[v as usize].mark = self.stamp;
+    }
+
+    /// Moves `v` to the second level when `eligible` and it is on the first; returns whether
+    /// it moved. Branch-free like [`Marks::insert`].
+    #[inline]
+    pub fn promote(&mut self, verts: &mut [Vertex], v: u32, eligible: bool) -> bool {
         let m = &mut verts[v as usize].mark;
-        let first = *m == self.stamp;
-        if first {
-            *m = self.stamp + 1;
-        }
+        let first = eligible & (*m == self.stamp);
+        *m = select(first, self.stamp + 1, *m);
         first
     }
+}
+
+/// `if c { a } else { b }` as arithmetic, which the compiler cannot turn back into a branch.
+#[inline]
+fn select(c: bool, a: u32, b: u32) -> u32 {
+    b ^ ((a ^ b) & (c as u32).wrapping_neg())
 }
 
 /// The link condition [Dey et al. 1999; Hoppe et al. 1993]: collapsing `(a, b)` keeps a
@@ -84,20 +95,19 @@ pub fn link_condition(
     b: u32,
     n_shared: usize,
 ) -> bool {
+    // Without branches on the corners (a fifth of the decimation's mispredicted branches on
+    // rocker-arm were these tests): every corner of `a`'s faces is marked, `a` and `b`
+    // included, and the second loop leaves those two out of the count.
     marks.clear(verts);
     for &fi in adj.faces_of(a as usize) {
         for &v in &faces[fi as usize] {
-            if v != a && v != b {
-                marks.insert(verts, v);
-            }
+            marks.set(verts, v);
         }
     }
     let mut common = 0;
     for &fi in adj.faces_of(b as usize) {
         for &v in &faces[fi as usize] {
-            if v != a && v != b && marks.promote(verts, v) {
-                common += 1;
-            }
+            common += marks.promote(verts, v, (v != a) & (v != b)) as usize;
         }
     }
     common == n_shared

@@ -69,6 +69,10 @@ struct Sample {
 const CG_TOLERANCE: f64 = 1e-6;
 const CG_MAX_ITERATIONS: usize = 100;
 
+/// Slack of the plane-distance bound in the matching (normalised frame, where the diagonal is
+/// 1): rounding moves either distance by ~1e-16.
+const PLANE_MARGIN: f64 = 1e-12;
+
 /// A polished vertex whose faces turn by more than this (degrees) goes back.
 pub const MAX_TURN_DEG: f64 = 20.0;
 
@@ -129,21 +133,29 @@ pub fn polish(input: &Input) -> Vec<(u32, Vec3)> {
     }
     let around: Vec<u32> =
         vertices.iter().flat_map(|&v| (input.faces_of)(v as usize).iter().map(|&fi| face_slot(fi))).collect();
-    let samples: Vec<Sample> = input
-        .full_faces
-        .iter()
-        .step_by(stride)
-        .filter_map(|f| {
-            let [a, b, c] = f.map(|v| (input.to_frame)(input.full[v as usize]));
-            let w = 0.5 * norm(cross(sub(b, a), sub(c, a)));
-            let l = local[input.coarse_of[f[0] as usize] as usize];
-            (w > 0.0 && l != u32::MAX).then(|| Sample {
-                p: scale(add(add(a, b), c), 1.0 / 3.0),
-                w,
-                faces: (around_start[l as usize], around_start[l as usize + 1]),
-            })
+    // Each input vertex is a corner of about six faces: when the samples name more corners
+    // than there are vertices, each vertex is mapped to the frame once, up front (the same
+    // bits either way; on rocker-arm at 1 % 10,000 mappings instead of 30,000).
+    let n_samples = input.full_faces.len().div_ceil(stride);
+    let framed: Vec<Vec3> = if 3 * n_samples >= input.full.len() {
+        input.full.iter().map(|&p| (input.to_frame)(p)).collect()
+    } else {
+        Vec::new()
+    };
+    let corner =
+        |v: u32| framed.get(v as usize).copied().unwrap_or_else(|| (input.to_frame)(input.full[v as usize]));
+    // Sized up front: collected from the filter, the list grew by doubling, copying itself.
+    let mut samples: Vec<Sample> = Vec::with_capacity(n_samples);
+    samples.extend(input.full_faces.iter().step_by(stride).filter_map(|f| {
+        let [a, b, c] = f.map(corner);
+        let w = 0.5 * norm(cross(sub(b, a), sub(c, a)));
+        let l = local[input.coarse_of[f[0] as usize] as usize];
+        (w > 0.0 && l != u32::MAX).then(|| Sample {
+            p: scale(add(add(a, b), c), 1.0 / 3.0),
+            w,
+            faces: (around_start[l as usize], around_start[l as usize + 1]),
         })
-        .collect();
+    }));
     let system = System::assemble(&samples, &around, &faces, &start);
     let mut delta = system.solve(&movable, &start);
     // Refuse moves that turn or squash a face; repeat until no face complains.
@@ -180,6 +192,9 @@ pub fn polish(input: &Input) -> Vec<(u32, Vec3)> {
 /// One coarse face's share of `E`.
 struct Row {
     corners: [u32; 3],
+    /// The corners' positions while the system is assembled (the matching reads them for
+    /// every sample whose candidates include this face).
+    points: [Vec3; 3],
     normal: Vec3,
     /// `sum w beta beta^T` over the face's samples.
     m: [[f64; 3]; 3],
@@ -200,15 +215,27 @@ impl System {
         let mut rows: Vec<Row> = faces
             .iter()
             .map(|f| {
-                let [a, b, c] = f.map(|v| x[v as usize]);
+                let points = f.map(|v| x[v as usize]);
+                let [a, b, c] = points;
                 let normal = normalized(cross(sub(b, a), sub(c, a))).unwrap_or([0.0; 3]);
-                Row { corners: *f, normal, m: [[0.0; 3]; 3], r: [0.0; 3] }
+                Row { corners: *f, points, normal, m: [[0.0; 3]; 3], r: [0.0; 3] }
             })
             .collect();
         for &Sample { p, w, faces: (f0, f1) } in samples {
             let mut best: Option<(f64, u32, [f64; 3])> = None;
             for &s in &around[f0 as usize..f1 as usize] {
-                let (d2, beta) = closest_on_triangle(p, rows[s as usize].corners.map(|v| x[v as usize]));
+                let row = &rows[s as usize];
+                // The distance to a face's plane bounds the distance to the face from below:
+                // a face whose plane is farther than the best face so far cannot be closer
+                // (the margin is far above the rounding of either distance, so the same face
+                // wins as without the test).
+                if let Some((bd, _, _)) = best {
+                    let lb = dot(row.normal, sub(p, row.points[0])).abs() - PLANE_MARGIN;
+                    if lb > 0.0 && lb * lb > bd {
+                        continue;
+                    }
+                }
+                let (d2, beta) = closest_on_triangle(p, row.points);
                 if best.is_none_or(|(bd, _, _)| d2 < bd) {
                     best = Some((d2, s, beta));
                 }
@@ -255,7 +282,7 @@ impl System {
         let n = x.len();
         // b = -grad E at delta = 0.
         let mut b = vec![[0.0; 3]; n];
-        for Row { corners: f, normal: nt, m, r } in &self.faces {
+        for Row { corners: f, normal: nt, m, r, .. } in &self.faces {
             let s = f.map(|c| dot(*nt, x[c as usize]));
             for k in 0..3 {
                 let c = f[k] as usize;

@@ -91,6 +91,11 @@ pub struct Queue {
     /// differing from `last` is bit `i - 1`.
     buckets: Vec<Vec<Candidate>>,
     last: u32,
+    /// Bit `i` is set when `buckets[i]` may hold candidates (it is set by every push there and
+    /// cleared when the bucket is found empty), so that finding the lowest non-empty bucket and
+    /// listing the upcoming candidates skip the empty ones without looking at them: on
+    /// rocker-arm at 1 % the scans over all 33 buckets were 2 % of the run's instructions.
+    occupied: u64,
 }
 
 /// Buckets at least this long hand their storage down in [`Queue::refill`]; below it the
@@ -112,13 +117,16 @@ impl Queue {
     /// candidate: each bucket is allocated once at its exact size and filled in one pass, which
     /// spares concatenating the blocks first (a copy as large as the input).
     pub fn from_blocks(blocks: &[Vec<Candidate>]) -> Self {
-        let mut q = Self { buckets: vec![Vec::new(); N_BUCKETS], last: 0 };
+        let mut q = Self { buckets: vec![Vec::new(); N_BUCKETS], last: 0, occupied: 0 };
         let mut counts = [0usize; N_BUCKETS];
         for c in blocks.iter().flatten() {
             counts[bucket(c.key, 0)] += 1;
         }
-        for (b, n) in q.buckets.iter_mut().zip(counts) {
+        for (i, (b, n)) in q.buckets.iter_mut().zip(counts).enumerate() {
             b.reserve_exact(n);
+            if n > 0 {
+                q.occupied |= 1 << i;
+            }
         }
         for &c in blocks.iter().flatten() {
             q.buckets[bucket(c.key, 0)].push(c);
@@ -138,7 +146,9 @@ impl Queue {
         if c.key < self.last {
             c.key = self.last;
         }
-        self.buckets[bucket(c.key, self.last)].push(c);
+        let i = bucket(c.key, self.last);
+        self.buckets[i].push(c);
+        self.occupied |= 1 << i;
     }
 
     /// Removes and returns the cheapest candidate that `is_current` accepts, dropping the
@@ -192,6 +202,7 @@ impl Queue {
         for b in &mut self.buckets {
             out.extend(b.drain(..).filter(&is_current));
         }
+        self.occupied = 0;
         out
     }
 
@@ -200,7 +211,11 @@ impl Queue {
     /// cheapest of each is among them); outdated ones included. Returns how many it wrote.
     pub fn upcoming(&self, out: &mut [Candidate]) -> usize {
         let mut n = 0;
-        for (i, bucket) in self.buckets.iter().enumerate() {
+        let mut bits = self.occupied | 1;
+        while bits != 0 {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let bucket = &self.buckets[i];
             if i > 0 && bucket.len() > out.len() - n {
                 break;
             }
@@ -228,7 +243,15 @@ impl Queue {
     #[cold]
     fn refill(&mut self, limit: u32, may_be_current: &impl Fn(&Candidate) -> bool) -> Option<()> {
         loop {
-            let i = (1..N_BUCKETS).find(|&i| !self.buckets[i].is_empty())?;
+            let above = self.occupied & !1;
+            if above == 0 {
+                return None;
+            }
+            let i = above.trailing_zeros() as usize;
+            if self.buckets[i].is_empty() {
+                self.occupied &= !(1 << i);
+                continue;
+            }
             let mut moving = std::mem::take(&mut self.buckets[i]);
             let mut cheapest = u32::MAX;
             moving.retain(|c| {
@@ -253,24 +276,29 @@ impl Queue {
             let target = if moving.len() >= TAKE_OVER_MIN { self.main_target(&moving) } else { None };
             if let Some(t) = target {
                 let last = self.last;
-                let buckets = &mut self.buckets;
+                let (buckets, occupied) = (&mut self.buckets, &mut self.occupied);
                 moving.retain(|&c| {
                     let j = bucket(c.key, last);
                     if j != t {
                         buckets[j].push(c);
+                        *occupied |= 1 << j;
                     }
                     j == t
                 });
+                self.occupied |= 1 << t;
                 // `buckets[t]` is empty: swap its (unused) storage in for bucket `i`.
                 std::mem::swap(&mut self.buckets[t], &mut moving);
             } else {
                 for &c in &moving {
-                    self.buckets[bucket(c.key, self.last)].push(c);
+                    let j = bucket(c.key, self.last);
+                    self.buckets[j].push(c);
+                    self.occupied |= 1 << j;
                 }
                 // Keep the allocation for the next time this bucket fills.
                 moving.clear();
             }
             self.buckets[i] = moving;
+            self.occupied &= !(1 << i);
             if !self.buckets[0].is_empty() {
                 return Some(());
             }
