@@ -81,10 +81,27 @@
 //! 12:44-12:50 0.75 / 0.72, 0.72 / 0.86, 0.80 / 1.07 and 0.91 / 1.35: on the small meshes a
 //! run's ratio moves by 0.2 with the host. Exact greedy took 1.26 / 1.24 and 1.03 / 1.38 on
 //! igea-loop-1m that morning: its loop's chain of dependent loads in greedy cost order
-//! (random in space) is what the local rounds avoid.
+//! (random in space) is what the local rounds avoid. After the branch-free changes (see
+//! "Mispredicted branches" below), at 15:03-15:09: 0.73 / 0.83, 0.70 / 0.71, 0.76 / 0.95 and
+//! 0.94 / 1.52 (rocker-arm 29 / 26 ms against 29 / 19 ms), and two more runs of the small
+//! meshes: the bunny 0.73 / 0.95 and 0.65 / 0.89, rocker-arm 0.81 / 1.18 and 1.01 / 1.28.
+//!
+//! Rocker-arm's warm gap is the work itself: after those changes its call is 118 million
+//! instructions and 0.575 million mispredicted branches (callgrind, one thread), against
+//! fast-simplification's 100-106 million and 0.59 million, and the simulated cache misses are
+//! no more than fast-simplification's (0.49 million 512 KB-L2 read misses against 0.62
+//! million). Also tried there that afternoon and dropped: the local rounds on all meshes
+//! (161 million instructions with cells of 1024 or 4096 vertices), fat LTO with one codegen
+//! unit (the same instruction count), glibc's allocator instead of mimalloc (1.12-1.17x the
+//! time), a branch-free neighbour list in the first candidates (no fewer mispredicts: the
+//! test `u > v` follows the numbering), prefetching the endpoints' input-unit positions one
+//! collapse ahead (no change), and the polish with 10,000 samples at least instead of 20,000
+//! (a third fewer samples on rocker-arm, where the whole polish is 11 % of the call, for
+//! maxima 7-10 % higher: rocker-arm 1.61 % against 1.51 % full to coarse, the bunny 1.04 %
+//! against 0.95 %).
 //!
 //! The small meshes run exact greedy. On rocker-arm (10,044 vertices, 9,944 collapses) one
-//! call is 122 million instructions (`valgrind --tool=callgrind`, inclusive): `evaluate` 31 %
+//! call was 122 million instructions before those changes (`valgrind --tool=callgrind`, inclusive): `evaluate` 31 %
 //! (the touch, the guards with the link condition's 4 %, the plan), the polish 15 %, `plan`
 //! for the re-queued candidates 11 %, the queue's refills 11 %, `collapse` 10 %; in wall
 //! time the polish is 12 % (`--no-polish` 0.88x, alternated). fast-simplification's
