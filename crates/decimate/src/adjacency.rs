@@ -9,6 +9,8 @@
 //!
 //! Each slot also holds its vertex's version stamp (see [`Adjacency::version`]).
 
+use crate::branch_free::Compact;
+
 /// The slot of one vertex in the pool, and the vertex's version stamp.
 #[derive(Debug, Clone, Copy, Default)]
 struct Slot {
@@ -168,22 +170,18 @@ impl Adjacency {
             _ => (u32::MAX, u32::MAX),
         };
         let stays = |f: u32| (f != g0) & (f != g1) & (gone.len() <= 2 || !gone.contains(&f));
-        // Through the scratch list, each face written to the next free place, which only a
-        // face that stays takes: no branch on where in the fans the deleted faces are. (In the
-        // pool itself the last write could land past the slot.) Two loops rather than one
-        // over a chained range, whose every step tests which half it is in.
-        let need = (sk.len + sr.len) as usize;
-        if self.scratch.len() < need {
-            self.scratch.resize(need, 0);
-        }
-        let mut w = 0;
+        // Through the scratch list, with no branch on where in the fans the deleted faces
+        // are (compacted in the pool itself, the last write could land past the slot).
+        // Two loops rather than one over a chained range, whose every step tests which half
+        // it is in.
+        let mut kept_faces = Compact::new(&mut self.scratch, (sk.len + sr.len) as usize);
         for range in [k0..k1, r0..r1] {
             for i in range {
                 let f = self.pool[i];
-                self.scratch[w] = f;
-                w += stays(f) as usize;
+                kept_faces.push(f, stays(f));
             }
         }
+        let w = kept_faces.len();
         debug_assert_eq!(w, total, "every face of `gone` is in both lists");
         for (to, &f) in self.pool[w0..w0 + total].iter_mut().zip(&self.scratch) {
             *to = f;

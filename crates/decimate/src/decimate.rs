@@ -123,7 +123,8 @@
 //! a 35 ms call. Most were tests on a face's corners (does it hold `b`, where is `v`, was this
 //! neighbour seen) and searches with an early exit, whose outcome depends on the order of the
 //! corners and which the predictor cannot learn. These now compute the answer arithmetically
-//! and write to the next free place of a scratch list, which only a kept item takes: the link
+//! and write to the next free place of a scratch list, which only a kept item takes (the
+//! helpers are in `branch_free.rs`): the link
 //! condition (`guards::Marks`), the re-queueing's neighbour list, the list of faces to check
 //! in `evaluate`, the corner renaming in `collapse`, `Adjacency::remove` and
 //! `Adjacency::merge`. With smaller changes (an occupancy mask of the queue's buckets, the
@@ -205,6 +206,7 @@ use cubist_mesh::{Collapse, History, RemovedFace, TriMesh};
 use rayon::prelude::*;
 
 use crate::adjacency::Adjacency;
+use crate::branch_free::{Compact, corner_of, holds};
 use crate::cells::Cells;
 use crate::guards::{self, FaceCheck, Guard, Marks};
 use crate::prefetch::prefetch;
@@ -293,7 +295,7 @@ struct State {
     // Scratch, reused by every collapse.
     neighbours: Vec<u32>,
     /// The faces a collapse moves a corner of, and where that corner is in each.
-    moved: Vec<(u32, u32)>,
+    moved: Vec<(u32, usize)>,
     fan: Vec<u32>,
     removed_faces: Vec<RemovedFace>,
     gone: Vec<u32>,
@@ -692,9 +694,7 @@ impl State {
     fn evaluate(&mut self, a: u32, b: u32) -> Result<(u32, u32, Plan), Guard> {
         let (ai, bi) = (a as usize, b as usize);
         self.touch_surroundings(a, b);
-        // Branch-free tests on the corners, here and below: which faces hold `b` (or `a`), and
-        // where, is a coin toss to the branch predictor.
-        let holds = |f: [u32; 3], v: u32| (f[0] == v) | (f[1] == v) | (f[2] == v);
+        // Branch-free tests on the corners, here and below (see `branch_free`).
         let n_shared =
             self.adj.faces_of(ai).iter().map(|&fi| holds(self.faces[fi as usize], b) as usize).sum();
         if guards::is_boundary_bridge(n_shared, self.verts[ai].boundary, self.verts[bi].boundary) {
@@ -712,26 +712,20 @@ impl State {
             return Err(Guard::ErrorLimit);
         }
         // The faces that survive with a moved corner: those of `a` without `b` and of `b`
-        // without `a`, listed first (each written to the next free place, which only such a
-        // face takes) with the place of the moving corner.
-        let need = deg_a + deg_b;
-        if self.moved.len() < need {
-            self.moved.resize(need, (0, 0));
-        }
-        let mut n = 0;
+        // without `a`, listed first with the place of the moving corner.
+        let mut moved = Compact::new(&mut self.moved, deg_a + deg_b);
         for (v, other) in [(a, b), (b, a)] {
             for &fi in self.adj.faces_of(v as usize) {
                 let f = self.faces[fi as usize];
-                let k = (f[1] == v) as u32 + 2 * (f[2] == v) as u32;
-                self.moved[n] = (fi, k);
-                n += !holds(f, other) as usize;
+                moved.push((fi, corner_of(f, v)), !holds(f, other));
             }
         }
+        let n = moved.len();
         for &(fi, k) in &self.moved[..n] {
             let f = self.faces[fi as usize];
             let before = f.map(|c| self.verts[c as usize].pos);
             let mut after = before;
-            after[k as usize] = plan.position;
+            after[k] = plan.position;
             self.face_check.check(before, after)?;
         }
         // Keep the endpoint with the larger fan (fewer corners to rename), a pinned one
@@ -1001,15 +995,14 @@ impl State {
         self.fan.extend_from_slice(self.adj.faces_of(ri));
         self.removed_faces.clear();
         self.renamed.clear();
-        // The tests on the corners are arithmetic rather than searches with an early exit,
-        // whose branches on the corners' order the predictor cannot learn: `removed` is a
-        // corner of each face of its fan (the lists are exact), and the faces on the edge hold
-        // `kept` and `removed` once each, so their third corner is what the XOR of the three
-        // leaves.
+        // Arithmetic rather than searches with an early exit (see `branch_free`): `removed` is
+        // a corner of each face of its fan (the lists are exact), and the faces on the edge
+        // hold `kept` and `removed` once each, so their third corner is what the XOR of the
+        // three leaves.
         for &fi in &self.fan {
             let f = self.faces[fi as usize];
-            let k = (f[1] == removed) as usize + 2 * (f[2] == removed) as usize;
-            if (f[0] == kept) | (f[1] == kept) | (f[2] == kept) {
+            let k = corner_of(f, removed);
+            if holds(f, kept) {
                 self.removed_faces.push(RemovedFace { face: fi, corners: f });
             } else {
                 self.faces[fi as usize][k] = kept;
@@ -1061,23 +1054,15 @@ impl State {
         // The distinct neighbours in fan order (of first appearance), deduplicated by marks in
         // the vertex records, which `candidate` reads next anyway, instead of a linear search
         // over the neighbours found so far (re-queueing 0.31 -> 0.27 s on igea-loop-1m).
-        //
-        // Each corner is written to the next free place, which only a new neighbour takes: no
-        // branch on whether it was seen before (a coin toss to the branch predictor). The
-        // scratch only grows, so that it never needs filling first.
-        let need = 3 * self.adj.degree(v as usize);
-        if self.neighbours.len() < need {
-            self.neighbours.resize(need, 0);
-        }
+        // Without a branch on whether a corner was seen before (see `branch_free`).
         self.marks.clear(&mut self.verts);
-        let mut n = 0;
+        let mut fresh = Compact::new(&mut self.neighbours, 3 * self.adj.degree(v as usize));
         for &fi in self.adj.faces_of(v as usize) {
             for &u in &self.faces[fi as usize] {
-                let fresh = (u != v) & self.marks.insert(&mut self.verts, u);
-                self.neighbours[n] = u;
-                n += fresh as usize;
+                fresh.push(u, (u != v) & self.marks.insert(&mut self.verts, u));
             }
         }
+        let n = fresh.len();
         for i in 0..n {
             if let Some(c) = self.candidate(v, self.neighbours[i]) {
                 push(c);
@@ -1325,7 +1310,7 @@ fn around(f: [u32; 3], v: u32) -> (bool, (u32, u32)) {
     // what `(at + 1) % 3` and `(at + 2) % 3` would, without the two remainders.
     const NEXT: [usize; 4] = [1, 2, 0, 1];
     const PREV: [usize; 4] = [2, 0, 1, 2];
-    let at = (f[1] == v) as usize + 2 * (f[2] == v) as usize;
+    let at = corner_of(f, v);
     (f[at.min(2)] == v, (f[NEXT[at]], f[PREV[at]]))
 }
 

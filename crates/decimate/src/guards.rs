@@ -5,6 +5,7 @@
 use cubist_mesh::math::{Vec3, cross, dot, sub};
 
 use crate::adjacency::Adjacency;
+use crate::branch_free::select;
 use crate::vertex::Vertex;
 
 /// A guard that refused a collapse.
@@ -70,12 +71,6 @@ impl Marks {
         *m = select(first, self.stamp + 1, *m);
         first
     }
-}
-
-/// `if c { a } else { b }` as arithmetic, which the compiler cannot turn back into a branch.
-#[inline]
-fn select(c: bool, a: u32, b: u32) -> u32 {
-    b ^ ((a ^ b) & (c as u32).wrapping_neg())
 }
 
 /// The link condition [Dey et al. 1999; Hoppe et al. 1993]: collapsing `(a, b)` keeps a

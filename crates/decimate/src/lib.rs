@@ -41,6 +41,7 @@
 //! ```
 
 mod adjacency;
+mod branch_free;
 mod cells;
 mod decimate;
 mod error;
