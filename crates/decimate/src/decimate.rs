@@ -1433,5 +1433,17 @@ mod tests {
             }
             assert!(closed > mesh.n_vertices() / 2);
         }
+        // Fans of vertex 0 that go around but are not one disk: two disks sharing the vertex
+        // (a bowtie), and a disk whose faces repeat a neighbour (`n` = 1 twice, an edge with
+        // four faces).
+        let bowtie = [[0, 1, 2], [0, 2, 3], [0, 3, 1], [0, 4, 5], [0, 5, 6], [0, 6, 4]];
+        let repeated = [[0, 1, 2], [0, 2, 3], [0, 3, 1], [0, 1, 4], [0, 4, 1]];
+        let disk = [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]];
+        for (faces, closed) in [(&bowtie[..], false), (&repeated[..], false), (&disk[..], true)] {
+            let fan: Vec<u32> = (0..faces.len() as u32).collect();
+            assert_eq!(is_closed_disk(0, &fan, faces), closed, "{faces:?}");
+            let (manifold, boundary) = Fan::default().analyse_any(0, &fan, faces);
+            assert_eq!(manifold && !boundary, closed, "{faces:?}");
+        }
     }
 }
