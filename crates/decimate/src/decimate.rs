@@ -86,11 +86,32 @@
 //! 0.94 / 1.52 (rocker-arm 29 / 26 ms against 29 / 19 ms), and two more runs of the small
 //! meshes: the bunny 0.73 / 0.95 and 0.65 / 0.89, rocker-arm 0.81 / 1.18 and 1.01 / 1.28.
 //!
+//! Built for x86-64-v3 (`.cargo/config.toml`, from 17:00 that day; the same output bits),
+//! 17:00-17:17: 0.68 / 0.65, 0.64 / 0.60, 0.59 / 0.74 and 0.81 / 1.08, then 0.55 / 0.68, 0.70 /
+//! 0.74, 0.59 / 0.78 and 0.77 / 0.93 (rocker-arm 31 / 36 ms warm against 36 ms), and the small
+//! meshes alone three more times: the bunny 0.65-0.71 / 0.68-0.84, rocker-arm 0.69-0.75 /
+//! 0.87-0.91. Against the baseline build of the same code the v3 build took 0.89x the time on
+//! rocker-arm, 0.91x on the bunny and 0.93x on igea-loop-1m to 20000 faces.
+//!
 //! Rocker-arm's warm gap is the work itself: after those changes its call is 118 million
-//! instructions and 0.575 million mispredicted branches (callgrind, one thread), against
-//! fast-simplification's 100-106 million and 0.59 million, and the simulated cache misses are
-//! no more than fast-simplification's (0.49 million 512 KB-L2 read misses against 0.62
-//! million). Also tried there that afternoon and dropped: the local rounds on all meshes
+//! instructions in the calling thread (107.6 million built for x86-64-v3) and 0.575 million
+//! mispredicted branches (callgrind, one thread), against fast-simplification's 100-106
+//! million and 0.59 million, and the simulated cache misses are no more than
+//! fast-simplification's (0.49 million 512 KB-L2 read misses against 0.62 million). Those
+//! counts leave out rayon's worker thread, which with `RAYON_NUM_THREADS=1` runs the set-up's
+//! parallel sweeps (the fan analysis, the first candidates): about 21 million instructions
+//! more (`valgrind --tool=callgrind` without `--toggle-collect`, `wait_until_cold` inclusive).
+//! Tried on the v3 build at 16:50-17:10 and dropped: naming 8 or 12 upcoming candidates
+//! instead of 4 (`AHEAD`: the pops arriving with all four levels prefetched went from 17 %
+//! to 55 % and 71 %, the call took 1.02x and 1.08x the time: the prefetches cost more than the
+//! waits they save), the closed-disk test's walk without branches (`Fan::analyse` 7.4
+//! against 5.8 million instructions), the first candidates' neighbour list without branches
+//! (4.6 against 3.3 million instructions there and 115,000 fewer simulated mispredicts, but
+//! 1.28 million in the whole program either way: they moved to other branches), a refill that finds the
+//! cheapest candidate and moves the current ones in two loops instead of `retain` (21.3
+//! against 13.5 million instructions), the receiving buckets of a large refill sized from
+//! its count (0.1 million fewer instructions), and rayon's pool run on the calling thread
+//! (`use_current_thread`: 1.00x / 0.98x, 12 rounds). Also tried there that afternoon and dropped: the local rounds on all meshes
 //! (161 million instructions with cells of 1024 or 4096 vertices), fat LTO with one codegen
 //! unit (the same instruction count), glibc's allocator instead of mimalloc (1.12-1.17x the
 //! time), a branch-free neighbour list in the first candidates (no fewer mispredicts: the
