@@ -88,9 +88,10 @@
 //!
 //! Built for x86-64-v3 (`.cargo/config.toml`, from 17:00 that day; the same output bits),
 //! 17:00-17:17: 0.68 / 0.65, 0.64 / 0.60, 0.59 / 0.74 and 0.81 / 1.08, then 0.55 / 0.68, 0.70 /
-//! 0.74, 0.59 / 0.78 and 0.77 / 0.93 (rocker-arm 31 / 36 ms warm against 36 ms), and the small
-//! meshes alone three more times: the bunny 0.65-0.71 / 0.68-0.84, rocker-arm 0.69-0.75 /
-//! 0.87-0.91. Against the baseline build of the same code the v3 build took 0.89x the time on
+//! 0.74, 0.59 / 0.78 and 0.77 / 0.93 (rocker-arm 36 / 31 ms against 50 / 36 ms), and the small
+//! meshes alone five more times (16:36-17:34): the bunny 0.56-0.71 / 0.68-0.88, rocker-arm
+//! 0.69-0.75 / 0.87-1.02 (0.87, 0.90, 0.91, 1.02, 1.01): rocker-arm's warm call is at
+//! fast-simplification's time, within the host's spread, not below it. Against the baseline build of the same code the v3 build took 0.89x the time on
 //! rocker-arm, 0.91x on the bunny and 0.93x on igea-loop-1m to 20000 faces.
 //!
 //! Rocker-arm's warm gap is the work itself: after those changes its call is 118 million
@@ -105,9 +106,11 @@
 //! instead of 4 (`AHEAD`: the pops arriving with all four levels prefetched went from 17 %
 //! to 55 % and 71 %, the call took 1.02x and 1.08x the time: the prefetches cost more than the
 //! waits they save), the closed-disk test's walk without branches (`Fan::analyse` 7.4
-//! against 5.8 million instructions), the first candidates' neighbour list without branches
-//! (4.6 against 3.3 million instructions there and 115,000 fewer simulated mispredicts, but
-//! 1.28 million in the whole program either way: they moved to other branches), a refill that finds the
+//! against 5.8 million instructions, and the same 3.3-3.5 % of `perf record` samples), the
+//! first candidates' neighbour list without branches (vector compares against a fixed list:
+//! 4.6 against 3.3 million instructions and 115,000 fewer simulated mispredicts there, but
+//! 6.2 % of the samples against 3.5 %, probably because each corner's store into the list
+//! stalls the next corner's vector loads of it), a refill that finds the
 //! cheapest candidate and moves the current ones in two loops instead of `retain` (21.3
 //! against 13.5 million instructions), the receiving buckets of a large refill sized from
 //! its count (0.1 million fewer instructions), and rayon's pool run on the calling thread
