@@ -1025,10 +1025,10 @@ impl State {
         // three leaves.
         for &fi in &self.fan {
             let f = self.faces[fi as usize];
-            let k = corner_of(f, removed);
             if holds(f, kept) {
                 self.removed_faces.push(RemovedFace { face: fi, corners: f });
             } else {
+                let k = corner_of(f, removed);
                 self.faces[fi as usize][k] = kept;
                 self.renamed.push(fi * 3 + k as u32);
             }

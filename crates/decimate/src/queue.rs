@@ -91,8 +91,9 @@ pub struct Queue {
     /// differing from `last` is bit `i - 1`.
     buckets: Vec<Vec<Candidate>>,
     last: u32,
-    /// Bit `i` is set when `buckets[i]` may hold candidates (it is set by every push there and
-    /// cleared when the bucket is found empty), so that finding the lowest non-empty bucket and
+    /// Bit `i`, `i >= 1`, is set exactly when `buckets[i]` holds candidates (every push there
+    /// goes through [`Queue::put`], and only a refill or a drain empties a bucket above 0); bit
+    /// 0 may stay set after the pops empty bucket 0. Finding the lowest non-empty bucket and
     /// listing the upcoming candidates skip the empty ones without looking at them: on
     /// rocker-arm at 1 % the scans over all 33 buckets were 2 % of the run's instructions.
     occupied: u64,
@@ -146,7 +147,12 @@ impl Queue {
         if c.key < self.last {
             c.key = self.last;
         }
-        let i = bucket(c.key, self.last);
+        self.put(bucket(c.key, self.last), c);
+    }
+
+    /// Appends `c` to bucket `i`, which then holds candidates.
+    #[inline]
+    fn put(&mut self, i: usize, c: Candidate) {
         self.buckets[i].push(c);
         self.occupied |= 1 << i;
     }
@@ -248,10 +254,6 @@ impl Queue {
                 return None;
             }
             let i = above.trailing_zeros() as usize;
-            if self.buckets[i].is_empty() {
-                self.occupied &= !(1 << i);
-                continue;
-            }
             let mut moving = std::mem::take(&mut self.buckets[i]);
             let mut cheapest = u32::MAX;
             moving.retain(|c| {
@@ -276,12 +278,10 @@ impl Queue {
             let target = if moving.len() >= TAKE_OVER_MIN { self.main_target(&moving) } else { None };
             if let Some(t) = target {
                 let last = self.last;
-                let (buckets, occupied) = (&mut self.buckets, &mut self.occupied);
                 moving.retain(|&c| {
                     let j = bucket(c.key, last);
                     if j != t {
-                        buckets[j].push(c);
-                        *occupied |= 1 << j;
+                        self.put(j, c);
                     }
                     j == t
                 });
@@ -290,9 +290,7 @@ impl Queue {
                 std::mem::swap(&mut self.buckets[t], &mut moving);
             } else {
                 for &c in &moving {
-                    let j = bucket(c.key, self.last);
-                    self.buckets[j].push(c);
-                    self.occupied |= 1 << j;
+                    self.put(bucket(c.key, self.last), c);
                 }
                 // Keep the allocation for the next time this bucket fills.
                 moving.clear();
