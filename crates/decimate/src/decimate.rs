@@ -12,7 +12,8 @@
 //! The set-up (vertex records with their quadrics, the fan analysis, the first candidates) runs
 //! on rayon's pool, per vertex or per block of vertices, and is joined in vertex order, so it
 //! gives the same bits at any thread count; it was a sixth of the run on the million-face mesh.
-//! The loop itself is sequential: every collapse changes what the next one sees.
+//! With a pool of one thread it runs on the calling thread instead (`sweep.rs`). The loop
+//! itself is sequential: every collapse changes what the next one sees.
 //!
 //! # Local rounds
 //! Greedy order is random in space. On a mesh whose data outgrow the last-level cache (from
@@ -190,6 +191,9 @@
 //! rounds), 0.953 and 0.949 to 5000 (6 rounds), the output byte for byte the same. (An A/A
 //! run of alternated pairs gave 0.94 and 0.905: single pairs are noise here, rounds less so.)
 //!
+//! Both kinds of prefetching run only on meshes of [`PREFETCH_FROM`] vertices or more, whose
+//! data outgrow the last-level cache; below that they cost more than they spare.
+//!
 //! The set-up's sweeps over the vertices (the vertex records, the first candidates) prefetch
 //! the same way, eight and sixteen vertices ahead (`prefetch_sweep`): warm, on igea-loop-1m,
 //! the first candidates took 0.13-0.20 s against 0.17-0.24 s and the vertex records (then
@@ -227,8 +231,6 @@ use cubist_mesh::geometry::Aabb;
 use cubist_mesh::math::{Vec3, add, cross, dot, normalized, scale, sub};
 use cubist_mesh::{Collapse, History, RemovedFace, TriMesh};
 
-use rayon::prelude::*;
-
 use crate::adjacency::Adjacency;
 use crate::branch_free::{Compact, corner_of, holds};
 use crate::cells::Cells;
@@ -236,6 +238,7 @@ use crate::guards::{self, FaceCheck, Guard, Marks};
 use crate::prefetch::prefetch;
 use crate::quadric::Quadric;
 use crate::queue::{Candidate, Queue};
+use crate::sweep::map_in_order;
 use crate::vertex::Vertex;
 use crate::{Error, Params, Rejections, Report, StopReason};
 
@@ -316,6 +319,8 @@ struct State {
     face_check: FaceCheck,
     max_error2: f64,
     frame: Frame,
+    /// Whether the set-up's sweeps and the pops prefetch ahead (see [`PREFETCH_FROM`]).
+    prefetch_ahead: bool,
     // Scratch, reused by every collapse.
     neighbours: Vec<u32>,
     /// The faces a collapse moves a corner of, and where that corner is in each.
@@ -325,6 +330,15 @@ struct State {
     gone: Vec<u32>,
     renamed: Vec<u32>,
 }
+
+/// The set-up's sweeps and the loop's pops prefetch ahead (`prefetch_sweep`,
+/// `State::prefetch_upcoming`) on meshes with at least this many vertices, those whose data
+/// outgrow the last-level cache (as `Local::DEFAULT`). On a smaller mesh what they would
+/// prefetch comes from the L2 or L3 cache soon enough, and issuing the hints costs more than
+/// it spares. Rocker-arm at 1 %, rounds of A B B A processes of 20 calls (fastest / median
+/// call): 0.97x / 0.98x the time without the sweeps' prefetches (8 rounds), and then 0.97x /
+/// 0.95x without the pops' (6 rounds); the bunny at 1 % 0.96x / 0.96x without the pops'.
+const PREFETCH_FROM: usize = 1 << 17;
 
 /// Decimates `mesh` by quadric edge collapses until `params`' target, recording every
 /// collapse. `progress(done, planned)` is called every few thousand collapses with the
@@ -521,7 +535,9 @@ impl State {
         let n = mesh.n_vertices();
         let faces = mesh.faces().to_vec();
         let frame = Frame::of(mesh);
-        let pos: Vec<Vec3> = mesh.positions().par_iter().map(|&p| frame.to_frame(p)).collect();
+        let prefetch_ahead = n >= PREFETCH_FROM;
+        let positions = mesh.positions();
+        let pos: Vec<Vec3> = map_in_order(n, 1024, || (), |_, v| frame.to_frame(positions[v]));
 
         // Faces with a repeated corner have no edges to collapse; they are kept as they are and
         // their corners locked.
@@ -537,22 +553,20 @@ impl State {
         let adj = Adjacency::new(n, &faces, |fi| repeated(&faces[fi]));
 
         // Each vertex record on its own, in parallel: position, flags and the fan's analysis.
-        let mut verts: Vec<Vertex> = (0..n)
-            .into_par_iter()
-            .with_min_len(1024)
-            .map_init(Fan::default, |fan, v| {
-                // The fan analysis reads the faces only.
+        let mut verts: Vec<Vertex> = map_in_order(n, 1024, Fan::default, |fan, v| {
+            // The fan analysis reads the faces only.
+            if prefetch_ahead {
                 prefetch_faces_ahead(&adj, &faces, in_order(n), v);
-                let (manifold, boundary) = fan.analyse(v, adj.faces_of(v), &faces);
-                Vertex {
-                    pos: pos[v],
-                    locked: locked[v] || !manifold,
-                    boundary,
-                    pinned: params.lock_boundary && boundary,
-                    ..Vertex::default()
-                }
-            })
-            .collect();
+            }
+            let (manifold, boundary) = fan.analyse(v, adj.faces_of(v), &faces);
+            Vertex {
+                pos: pos[v],
+                locked: locked[v] || !manifold,
+                boundary,
+                pinned: params.lock_boundary && boundary,
+                ..Vertex::default()
+            }
+        });
 
         // The face quadrics (each face's plane weighted by its area [GH97, section 5 / 6.2]),
         // scattered to the corners in face order: each vertex sums its faces in increasing
@@ -563,7 +577,7 @@ impl State {
         // corners' records are prefetched sixteen faces ahead.
         const AHEAD_FACES: usize = 16;
         for (fi, f) in faces.iter().enumerate() {
-            if let Some(g) = faces.get(fi + AHEAD_FACES) {
+            if let Some(g) = faces.get(fi + AHEAD_FACES).filter(|_| prefetch_ahead) {
                 for &c in g {
                     let w = &verts[c as usize];
                     prefetch(&w.q.m[0]);
@@ -620,6 +634,7 @@ impl State {
             face_check: FaceCheck { cos_max_turn: turn, min_quality: params.min_quality },
             max_error2: params.max_error_rel.map_or(f64::INFINITY, |e| e * e),
             frame,
+            prefetch_ahead,
             neighbours: Vec::new(),
             moved: Vec::new(),
             fan: Vec::new(),
@@ -635,15 +650,17 @@ impl State {
     fn initial_queue(&self) -> Queue {
         const BLOCK: usize = 4096;
         let n = self.verts.len();
-        let blocks: Vec<Vec<Candidate>> = (0..n.div_ceil(BLOCK))
-            .into_par_iter()
-            .map(|b| {
+        let blocks: Vec<Vec<Candidate>> = map_in_order(
+            n.div_ceil(BLOCK),
+            1,
+            || (),
+            |_, b| {
                 // A closed mesh has three edges per vertex.
                 let mut out = Vec::with_capacity(3 * BLOCK);
                 self.plan_sweep(in_order(n), b * BLOCK..n.min((b + 1) * BLOCK), &mut out);
                 out
-            })
-            .collect();
+            },
+        );
         Queue::from_blocks(&blocks)
     }
 
@@ -870,7 +887,9 @@ impl State {
     ) {
         let mut neighbours = Vec::new();
         for i in range {
-            prefetch_sweep(&self.adj, &self.faces, &vertex_at, i, |c| self.prefetch_vertex(c as usize));
+            if self.prefetch_ahead {
+                prefetch_sweep(&self.adj, &self.faces, &vertex_at, i, |c| self.prefetch_vertex(c as usize));
+            }
             if let Some(v) = vertex_at(i) {
                 self.edges_above(v as u32, &mut neighbours, |c| out.push(c));
             }
@@ -916,9 +935,13 @@ impl State {
 
     /// Prefetches the surroundings of the candidates that the queue will probably hand out
     /// next, one level of their chain of dependent loads per collapse (see [`Lookahead`]),
-    /// so that it arrives while this collapse is made.
+    /// so that it arrives while this collapse is made. Nothing on a mesh below
+    /// [`PREFETCH_FROM`].
     #[inline]
     fn prefetch_upcoming(&self, queue: &Queue, lookahead: &mut Lookahead) {
+        if !self.prefetch_ahead {
+            return;
+        }
         let mut next = [Candidate::new(0.0, 0, 0, 0); AHEAD];
         let n = queue.upcoming(&mut next);
         let before = *lookahead;

@@ -52,6 +52,7 @@ mod prefetch;
 pub mod quadric;
 mod queue;
 mod report;
+mod sweep;
 mod vertex;
 
 pub use decimate::{Decimated, decimate};
