@@ -232,14 +232,14 @@ use cubist_mesh::math::{Vec3, add, cross, dot, normalized, scale, sub};
 use cubist_mesh::{Collapse, History, RemovedFace, TriMesh};
 
 use crate::adjacency::Adjacency;
-use crate::branch_free::{Compact, corner_of, holds};
+use crate::branch_free::{Compact, corner_of, holds, select};
 use crate::cells::Cells;
 use crate::guards::{self, FaceCheck, Guard, Marks};
 use crate::prefetch::prefetch;
 use crate::quadric::Quadric;
 use crate::queue::{Candidate, Queue};
 use crate::sweep::map_in_order;
-use crate::vertex::Vertex;
+use crate::vertex::{UNKNOWN_FAN, Vertex};
 use crate::{Error, Params, Rejections, Report, StopReason};
 
 /// Grid of the normalised frame, in bounding-box diagonals (see the module doc). `2^-40` is
@@ -321,6 +321,9 @@ struct State {
     frame: Frame,
     /// Whether the set-up's sweeps and the pops prefetch ahead (see [`PREFETCH_FROM`]).
     prefetch_ahead: bool,
+    /// No collapse yet: every fan is the one the set-up analysed, so the masks of
+    /// [`Vertex::first_above`] hold.
+    fresh: bool,
     // Scratch, reused by every collapse.
     neighbours: Vec<u32>,
     /// The faces a collapse moves a corner of, and where that corner is in each.
@@ -558,12 +561,19 @@ impl State {
             if prefetch_ahead {
                 prefetch_faces_ahead(&adj, &faces, in_order(n), v);
             }
-            let (manifold, boundary) = fan.analyse(v, adj.faces_of(v), &faces);
+            let (manifold, boundary, first_above) = match closed_disk(v as u32, adj.faces_of(v), &faces) {
+                Some(mask) => (true, false, mask),
+                None => {
+                    let (manifold, boundary) = fan.analyse(v, adj.faces_of(v), &faces);
+                    (manifold, boundary, UNKNOWN_FAN)
+                }
+            };
             Vertex {
                 pos: pos[v],
                 locked: locked[v] || !manifold,
                 boundary,
                 pinned: params.lock_boundary && boundary,
+                first_above,
                 ..Vertex::default()
             }
         });
@@ -635,6 +645,7 @@ impl State {
             max_error2: params.max_error_rel.map_or(f64::INFINITY, |e| e * e),
             frame,
             prefetch_ahead,
+            fresh: true,
             neighbours: Vec::new(),
             moved: Vec::new(),
             fan: Vec::new(),
@@ -900,11 +911,17 @@ impl State {
     /// locked or removed `v`); `neighbours` is scratch.
     #[inline]
     fn edges_above(&self, v: u32, neighbours: &mut Vec<u32>, mut push: impl FnMut(Candidate)) {
-        if self.verts[v as usize].locked || !self.vertex_alive[v as usize] {
+        let record = &self.verts[v as usize];
+        if record.locked || !self.vertex_alive[v as usize] {
             return;
         }
-        neighbours_above(&self.adj, &self.faces, v, neighbours);
-        for &u in neighbours.iter() {
+        let fan = self.adj.faces_of(v as usize);
+        let n = if self.fresh && record.first_above != UNKNOWN_FAN {
+            listed_above(&self.faces, fan, v, record.first_above, neighbours)
+        } else {
+            neighbours_above(&self.faces, fan, v, neighbours)
+        };
+        for &u in &neighbours[..n] {
             if let Some(c) = self.candidate(v, u) {
                 push(c);
             }
@@ -1038,6 +1055,7 @@ impl State {
     /// number of faces deleted.
     fn collapse(&mut self, kept: u32, removed: u32, plan: &Plan, history: &mut History) -> usize {
         let (ki, ri) = (kept as usize, removed as usize);
+        self.fresh = false;
         self.fan.clear();
         self.fan.extend_from_slice(self.adj.faces_of(ri));
         self.removed_faces.clear();
@@ -1174,11 +1192,12 @@ impl State {
     }
 }
 
-/// The distinct neighbours of `v` above `v`, into `out`, in fan order (of first appearance).
+/// The distinct neighbours of `v` above `v` (`fan` its faces), into `out`, in fan order (of
+/// first appearance); returns how many.
 #[inline]
-fn neighbours_above(adj: &Adjacency, faces: &[[u32; 3]], v: u32, out: &mut Vec<u32>) {
+fn neighbours_above(faces: &[[u32; 3]], fan: &[u32], v: u32, out: &mut Vec<u32>) -> usize {
     out.clear();
-    for &fi in adj.faces_of(v as usize) {
+    for &fi in fan {
         for &u in &faces[fi as usize] {
             // A fan has a handful of neighbours, half of them above `v`: a linear search beats
             // marking them.
@@ -1187,6 +1206,25 @@ fn neighbours_above(adj: &Adjacency, faces: &[[u32; 3]], v: u32, out: &mut Vec<u
             }
         }
     }
+    out.len()
+}
+
+/// [`neighbours_above`] for a vertex whose fan is still the closed disk that the set-up
+/// analysed, from its mask (see [`Vertex::first_above`]): into the first places of `out`, the
+/// same neighbours in the same order, without the search; returns how many. Per face,
+/// branch-free: its corners other than `v` in storage order, each kept if its bit is set.
+/// The search's tests (`u > v`, seen before) follow the order of the numbering and of the
+/// corners, and were mispredicted about half the time: `neighbours_above` took 4 % of the
+/// samples on rocker-arm at 1 %.
+#[inline]
+fn listed_above(faces: &[[u32; 3]], fan: &[u32], v: u32, mask: u32, out: &mut Vec<u32>) -> usize {
+    let mut list = Compact::new(out, 2 * fan.len());
+    for (i, &fi) in fan.iter().enumerate() {
+        let f = faces[fi as usize];
+        list.push(select(f[0] != v, f[0], f[1]), mask >> (2 * i) & 1 != 0);
+        list.push(select(f[2] != v, f[2], f[1]), mask >> (2 * i + 1) & 1 != 0);
+    }
+    list.len()
 }
 
 /// Prefetching for a sweep over a sequence of vertices (`vertex_at(k)`, the `k`-th, `None`
@@ -1262,18 +1300,10 @@ struct Fan {
 
 impl Fan {
     /// Counts the faces on each edge of `v` (`fan` = its faces) and whether they form one
-    /// edge-connected fan; returns (manifold: no edge with more than two faces and one fan,
-    /// boundary: an edge with one face).
+    /// edge-connected fan (union-find over the faces, joined across shared edges); returns
+    /// (manifold: no edge with more than two faces and one fan, boundary: an edge with one
+    /// face). The set-up tries [`closed_disk`] first.
     fn analyse(&mut self, v: usize, fan: &[u32], faces: &[[u32; 3]]) -> (bool, bool) {
-        if is_closed_disk(v as u32, fan, faces) {
-            return (true, false);
-        }
-        self.analyse_any(v, fan, faces)
-    }
-
-    /// [`Fan::analyse`] for any fan: counts each edge's faces and joins the faces across shared
-    /// edges (union-find).
-    fn analyse_any(&mut self, v: usize, fan: &[u32], faces: &[[u32; 3]]) -> (bool, bool) {
         self.edges.clear();
         self.uf.clear();
         self.uf.extend(0..fan.len() as u32);
@@ -1303,34 +1333,43 @@ impl Fan {
 /// Whether `fan` (the faces around `v`) is one consistently oriented closed disk: each face
 /// `(v, n, p)` (corners after and before `v`) is followed across its edge `(v, p)` by the face
 /// whose `n` is `p`, and these steps go once around all the faces. Then every edge of `v` has
-/// two faces and the fan is edge-connected, so [`Fan::analyse_any`] would find it manifold and
+/// two faces and the fan is edge-connected, so [`Fan::analyse`] would find it manifold and
 /// not on a boundary. It is the common case, and this test skips the edge counting and the
-/// union-find: `Fan::analyse` went from 140 to 80 million instructions on igea.ply (every
+/// union-find: the fan analysis went from 140 to 80 million instructions on igea.ply (every
 /// vertex there is interior), about 0.02 s of the set-up on igea-loop-1m.
-fn is_closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> bool {
+///
+/// For a closed disk, returns the corners that [`neighbours_above`] lists (the mask of
+/// [`Vertex::first_above`]): the walk gives each neighbour's two faces, the one before it and
+/// the one after it around `v`, and the earlier of the two in the list is where the search
+/// would meet it first.
+fn closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> Option<u32> {
     /// Larger fans take the general path.
     const MAX: usize = 16;
     let k = fan.len();
     if !(3..=MAX).contains(&k) {
-        return false;
+        return None;
     }
-    let (mut next, mut prev) = ([0u32; MAX], [0u32; MAX]);
+    let (mut next, mut prev, mut middle) = ([0u32; MAX], [0u32; MAX], [false; MAX]);
     for (i, &fi) in fan.iter().enumerate() {
-        let (holds_v, after_before) = around(faces[fi as usize], v);
+        let f = faces[fi as usize];
+        let (holds_v, after_before) = around(f, v);
         if !holds_v {
-            return false;
+            return None;
         }
         (next[i], prev[i]) = after_before;
+        middle[i] = f[1] == v;
     }
     // Distinct `n` make the step a function. A walk that first comes back to face 0 after `k`
     // steps then went once around every face, so the `p` are the `n` in another order.
     for i in 1..k {
         for j in 0..i {
             if next[i] == next[j] {
-                return false;
+                return None;
             }
         }
     }
+    // `after[i]`: the face that follows face `i`, across the edge to `prev[i]`.
+    let mut after = [0usize; MAX];
     let mut at = 0;
     for step in 1..=k {
         let mut j = 0;
@@ -1338,14 +1377,35 @@ fn is_closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> bool {
             j += 1;
         }
         if j == k {
-            return false;
+            return None;
         }
+        after[at] = j;
         if j == 0 {
-            return step == k;
+            return (step == k).then(|| first_above(v, &next[..k], &prev[..k], &middle[..k], &after[..k]));
         }
         at = j;
     }
-    false
+    None
+}
+
+/// The mask of [`Vertex::first_above`] for a closed disk around `v` (see [`closed_disk`]):
+/// face `i`'s neighbour `next[i]` is also in the face before it, `prev[i]` in the face after
+/// it (`after[i]`); each is listed at face `i` when that other face comes later in the list
+/// and the neighbour is above `v`. In storage order the corner after `v` comes first, unless
+/// `v` is the face's middle corner.
+fn first_above(v: u32, next: &[u32], prev: &[u32], middle: &[bool], after: &[usize]) -> u32 {
+    let mut before = [0usize; 16];
+    for (i, &j) in after.iter().enumerate() {
+        before[j] = i;
+    }
+    let mut mask = 0;
+    for i in 0..next.len() {
+        let next_here = before[i] > i && next[i] > v;
+        let prev_here = after[i] > i && prev[i] > v;
+        let (first, second) = if middle[i] { (prev_here, next_here) } else { (next_here, prev_here) };
+        mask |= (first as u32) << (2 * i) | (second as u32) << (2 * i + 1);
+    }
+    mask
 }
 
 /// The corners after and before `v` in face `f` (in its orientation), found without a
@@ -1460,7 +1520,11 @@ mod tests {
     #[test]
     fn closed_disk_test_agrees_with_the_general_analysis() {
         let mesh = shapes::icosphere(2);
-        let all = mesh.faces().to_vec();
+        // Renumbered by a stride coprime with the count, so that the neighbours above a vertex
+        // fall anywhere in its fan.
+        let n = mesh.n_vertices() as u32;
+        assert_eq!(n % 7, 1);
+        let all: Vec<[u32; 3]> = mesh.faces().iter().map(|f| f.map(|v| v * 7 % n)).collect();
         // The closed sphere, the sphere with a hole, and with one face turned over.
         let mut holed = all.clone();
         holed.remove(7);
@@ -1470,13 +1534,17 @@ mod tests {
             let adj = Adjacency::new(mesh.n_vertices(), &faces, |_| false);
             let mut fan = Fan::default();
             let mut closed = 0;
+            let (mut searched, mut listed) = (Vec::new(), Vec::new());
             for v in 0..mesh.n_vertices() {
-                let general = fan.analyse_any(v, adj.faces_of(v), &faces);
-                if is_closed_disk(v as u32, adj.faces_of(v), &faces) {
+                let general = fan.analyse(v, adj.faces_of(v), &faces);
+                if let Some(mask) = closed_disk(v as u32, adj.faces_of(v), &faces) {
                     assert_eq!(general, (true, false), "vertex {v}");
                     closed += 1;
+                    // The mask lists what the search finds, in the same order.
+                    let a = neighbours_above(&faces, adj.faces_of(v), v as u32, &mut searched);
+                    let b = listed_above(&faces, adj.faces_of(v), v as u32, mask, &mut listed);
+                    assert_eq!(&searched[..a], &listed[..b], "vertex {v}");
                 }
-                assert_eq!(fan.analyse(v, adj.faces_of(v), &faces), general, "vertex {v}");
             }
             assert!(closed > mesh.n_vertices() / 2);
         }
@@ -1488,8 +1556,8 @@ mod tests {
         let disk = [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]];
         for (faces, closed) in [(&bowtie[..], false), (&repeated[..], false), (&disk[..], true)] {
             let fan: Vec<u32> = (0..faces.len() as u32).collect();
-            assert_eq!(is_closed_disk(0, &fan, faces), closed, "{faces:?}");
-            let (manifold, boundary) = Fan::default().analyse_any(0, &fan, faces);
+            assert_eq!(closed_disk(0, &fan, faces).is_some(), closed, "{faces:?}");
+            let (manifold, boundary) = Fan::default().analyse(0, &fan, faces);
             assert_eq!(manifold && !boundary, closed, "{faces:?}");
         }
     }
