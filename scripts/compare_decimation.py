@@ -28,7 +28,11 @@ compared with the other in the same state; mixing them (a fresh cubist process a
 fast-simplification called a second time) misstates the ratio by up to 1.5x.
 
 `--rounds N` times the two fast methods N times, alternately; the table gives the medians and
-the ratio line the median of the rounds' ratios. On a shared host one round is noise (an A/A
+the ratio line the median of the rounds' ratios. `--steady K` adds K more calls to each
+process and a third ratio, "steady": the median of calls 3 to K + 2 (what a long-running
+process pays per mesh once its allocator has settled: with mimalloc, cubist's second call
+still faults in a few fresh transparent huge pages, about 2 ms each on this machine, and
+its later calls none; see `examples/decimate_file.rs`). On a shared host one round is noise (an A/A
 comparison of one build with itself gave ratios from 0.8 to 1.2); five rounds or more make a
 measurement.
 
@@ -38,6 +42,7 @@ Set-up (from the repository root):
     .venv/bin/python scripts/compare_decimation.py
     .venv/bin/python scripts/compare_decimation.py --case ../shared/meshes/spot.obj:1%
     RAYON_NUM_THREADS=1 .venv/bin/python scripts/compare_decimation.py --rounds 5
+    RAYON_NUM_THREADS=1 .venv/bin/python scripts/compare_decimation.py --rounds 9 --steady 3
 """
 
 import argparse
@@ -114,7 +119,7 @@ def quality(path):
     }
 
 
-def run_case(spec, cubist, work, rounds):
+def run_case(spec, cubist, work, rounds, steady):
     mesh_path, target = spec.rsplit(":", 1)
     mesh_path = Path(mesh_path)
     ms = load(mesh_path)
@@ -138,30 +143,36 @@ def run_case(spec, cubist, work, rounds):
     result = work / f"{stem}-fast-simplification.npz"
     timed = {"cubist": [], "fast-simplification": []}
     for _ in range(rounds):
-        cmd = [cubist, str(src), str(cubist_out), "--faces", str(faces), "--repeat", "2"]
+        cmd = [cubist, str(src), str(cubist_out), "--faces", str(faces), "--repeat", str(2 + steady)]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             sys.exit(f"cubist failed on {src}: {proc.stderr}")
         line = json.loads(proc.stdout.strip().splitlines()[-1])
-        timed["cubist"].append((line["decimate_seconds"], line["warm_seconds"], line.get("decimate_cpu_seconds")))
-        cmd = [sys.executable, __file__, "--fs-worker", str(arrays), str(faces), str(result)]
+        calls = line.get("calls_seconds") or [line["decimate_seconds"], line["warm_seconds"]]
+        timed["cubist"].append((calls[0], calls[1], line.get("decimate_cpu_seconds"), steady_of(calls)))
+        cmd = [sys.executable, __file__, "--fs-worker", str(arrays), str(faces), str(result), "--fs-calls", str(2 + steady)]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             sys.exit(f"fast-simplification failed on {src}: {proc.stderr}")
         t = json.loads(proc.stdout.strip().splitlines()[-1])
-        timed["fast-simplification"].append((t["cold"], t["warm"], t["cold_cpu"]))
+        timed["fast-simplification"].append((t["cold"], t["warm"], t["cold_cpu"], steady_of(t["calls"])))
     simplified = np.load(result)
     fs_out = work / f"{stem}-fast-simplification.ply"
     fs = pymeshlab.MeshSet()
     fs.add_mesh(pymeshlab.Mesh(vertex_matrix=simplified["points"], face_matrix=simplified["tris"]))
     fs.save_current_mesh(str(fs_out), binary=True)
+    steady_ms = {}
     for name, out in (("cubist", cubist_out), ("fast-simplification", fs_out)):
-        cold, warm, cpu = (median_or_none(column) for column in zip(*timed[name]))
+        cold, warm, cpu, steady_s = (median_or_none(column) for column in zip(*timed[name]))
         rows.append((name, cold, warm, cpu, out))
+        steady_ms[name] = steady_s
+    kinds = (0, 1, 3) if steady else (0, 1)
     ratios = [
-        tuple(c[k] / f[k] for k in (0, 1)) for c, f in zip(timed["cubist"], timed["fast-simplification"])
+        tuple(c[k] / f[k] for k in kinds) for c, f in zip(timed["cubist"], timed["fast-simplification"])
     ]
-    ratio = tuple(statistics.median(r[k] for r in ratios) for k in (0, 1))
+    ratio = tuple(statistics.median(r[i] for r in ratios) for i in range(len(kinds)))
+    if steady:
+        ratio = ratio + ((steady_ms["cubist"], steady_ms["fast-simplification"]),)
 
     # pymeshlab
     pm = load(src)
@@ -183,24 +194,34 @@ def run_case(spec, cubist, work, rounds):
     return mesh_path.name, n_faces, faces, inp, results, ratio
 
 
+def steady_of(calls):
+    """The median of a process's calls after the second, or None when it made only two."""
+    return statistics.median(calls[2:]) if len(calls) > 2 else None
+
+
 def median_or_none(values):
     """The median of the values that are not None (CPU time is None off Linux), or None."""
     known = [v for v in values if v is not None]
     return statistics.median(known) if known else None
 
 
-def fs_worker(arrays, faces, result):
-    """fast-simplification called twice in this fresh process; prints both times as JSON."""
+def fs_worker(arrays, faces, result, calls):
+    """fast-simplification called `calls` times (at least two) in this fresh process; prints the
+    times as JSON."""
     data = np.load(arrays)
     points = np.ascontiguousarray(data["points"], dtype=np.float64)
     tris = np.ascontiguousarray(data["tris"], dtype=np.int64)
     times = []
-    for _ in range(2):
+    for _ in range(max(calls, 2)):
         t, c = time.perf_counter(), time.process_time()
         p_out, f_out = fast_simplification.simplify(points, tris, target_count=faces)
         times.append((time.perf_counter() - t, time.process_time() - c))
     np.savez(result, points=p_out, tris=f_out)
-    print(json.dumps({"cold": times[0][0], "cold_cpu": times[0][1], "warm": times[1][0]}))
+    print(
+        json.dumps(
+            {"cold": times[0][0], "cold_cpu": times[0][1], "warm": times[1][0], "calls": [t for t, _ in times]}
+        )
+    )
 
 
 def main():
@@ -211,11 +232,18 @@ def main():
     ap.add_argument(
         "--rounds", type=int, default=1, help="alternated timings of cubist and fast-simplification (default: 1)"
     )
+    ap.add_argument(
+        "--steady",
+        type=int,
+        default=0,
+        help="more calls per process, for a steady-state ratio: median of calls 3 to K + 2 (default: 0, none)",
+    )
     ap.add_argument("--fs-worker", nargs=3, metavar=("ARRAYS", "FACES", "RESULT"), help=argparse.SUPPRESS)
+    ap.add_argument("--fs-calls", type=int, default=2, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.fs_worker:
         arrays, faces, result = args.fs_worker
-        fs_worker(arrays, int(faces), result)
+        fs_worker(arrays, int(faces), result, args.fs_calls)
         return
     cases = args.case or DEFAULT_CASES
     with tempfile.TemporaryDirectory() as tmp:
@@ -229,7 +257,8 @@ def main():
         print(header)
         print("-" * len(header))
         for spec in cases:
-            name, n_faces, faces, inp, results, (cold_ratio, warm_ratio) = run_case(spec, args.cubist, work, args.rounds)
+            name, n_faces, faces, inp, results, ratio = run_case(spec, args.cubist, work, args.rounds, args.steady)
+            cold_ratio, warm_ratio = ratio[:2]
             print(
                 f"{name:<20} {faces:>7} {'(input)':<20} {'':>7} {'':>7} {'':>6} {n_faces:>6} {'':>24} {'':>24} "
                 f"{inp['nm_edges']:>8} {inp['nm_vertices']:>8} {inp['boundary_edges']:>9} {inp['self_intersecting']:>8}"
@@ -242,9 +271,16 @@ def main():
                     f"{fm:>11.4f} / {fx:<10.4f} {cm:>11.4f} / {cx:<10.4f} "
                     f"{q['nm_edges']:>8} {q['nm_vertices']:>8} {q['boundary_edges']:>9} {q['self_intersecting']:>8}"
                 )
+            steady = ""
+            if args.steady:
+                steady_ratio, (c_ms, f_ms) = ratio[2], ratio[3]
+                steady = (
+                    f", steady {steady_ratio:.2f} ({c_ms * 1e3:.1f} / {f_ms * 1e3:.1f} ms,"
+                    f" median of calls 3-{args.steady + 2})"
+                )
             print(
                 f"{'':<20} {'':>7} cubist / fast-simplification time: cold {cold_ratio:.2f}, warm {warm_ratio:.2f}"
-                f" (median of {args.rounds} alternated round{'s' if args.rounds > 1 else ''})"
+                f"{steady} (median of {args.rounds} alternated round{'s' if args.rounds > 1 else ''})"
             )
             sys.stdout.flush()
 

@@ -11,6 +11,9 @@
 //! (about a quarter of its time on this machine's virtual machine, where zeroing fresh pages
 //! is slow), later calls reuse pages the allocator already has. A library user decimating
 //! many meshes in one process sees the warm time, a command-line user the first.
+//! `calls_seconds` lists every call's time in order: with mimalloc the second call still
+//! faults in a few fresh transparent huge pages (three on rocker-arm at 1 %, about 2 ms each
+//! here), the third one, the fourth none.
 //!
 //! `scripts/compare_decimation.py` runs this; `cubist decimate` prints the same line.
 
@@ -62,6 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         warm_calls.push(start.elapsed().as_secs_f64());
     }
     let warm = warm_calls.last().copied();
+    let calls: Vec<f64> = std::iter::once(seconds).chain(warm_calls.iter().copied()).collect();
     warm_calls.sort_by(f64::total_cmp);
     let warm_min = warm_calls.first().copied();
     let warm_median = warm_calls.get(warm_calls.len() / 2).copied();
@@ -76,6 +80,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "warm_seconds": warm,
         "warm_min_seconds": warm_min,
         "warm_median_seconds": warm_median,
+        "calls_seconds": calls,
         "report": out.report,
     });
     println!("{line}");
