@@ -1474,7 +1474,7 @@ mod tests {
     fn mean_distance(full: &TriMesh, coarse: &TriMesh) -> f64 {
         let tris: Vec<[Vec3; 3]> = (0..coarse.n_faces()).map(|f| coarse.face_positions(f)).collect();
         let nearest = |p: Vec3| {
-            tris.iter().map(|&t| crate::polish::closest_on_triangle(p, t).0).fold(f64::INFINITY, f64::min)
+            tris.iter().map(|&t| crate::closest::closest_on_triangle(p, t).0).fold(f64::INFINITY, f64::min)
         };
         full.positions().iter().map(|&p| nearest(p).sqrt()).sum::<f64>() / full.n_vertices() as f64
     }

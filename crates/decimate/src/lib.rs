@@ -19,8 +19,10 @@
 //! * `cells`: the Morton-ordered cells of the local rounds, which decimate a large mesh cell
 //!   by cell before the global queue takes over (see `Params::exact_greedy`).
 //! * `polish`: the final fit of the coarse vertices to the input surface [Hoppe et al. 1993],
-//!   written into each vertex's last collapse record.
-//! * `decimate`: the driver; [`Params`], [`Report`], [`Error`].
+//!   written into each vertex's last collapse record; `closest`: its closest points on
+//!   triangles, four at a time.
+//! * `decimate`: the driver; [`Params`], [`Report`], [`Error`]; `sweep`: its set-up's
+//!   parallel sweeps (on the calling thread when rayon's pool has one thread).
 //!
 //! Decisions are made in a normalised, grid-rounded frame, so the result does not depend on
 //! the mesh's scale, and the loop is sequential with a total order on candidates (the cells
@@ -43,6 +45,7 @@
 mod adjacency;
 mod branch_free;
 mod cells;
+mod closest;
 mod decimate;
 mod error;
 mod guards;

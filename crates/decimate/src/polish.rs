@@ -16,7 +16,7 @@
 //! carries, with `mu = 0.1`. The point-to-plane residual leaves tangential motion to the
 //! regulariser, so vertices slide across the surface only as far as they must.
 //!
-//! One round: match, then a block-Jacobi preconditioned conjugate-gradient solve (15-18
+//! One round: match (four candidate faces at a time, `closest.rs`), then a block-Jacobi preconditioned conjugate-gradient solve (15-18
 //! iterations on igea-loop-1m; sequential sums, so the bits do not depend on the thread
 //! count). A move that fails the decimator's own face guard (`guards::FaceCheck`) with a turn
 //! limit of [`MAX_TURN_DEG`] and its `min_quality` is undone for the face's corners, until no
@@ -38,6 +38,7 @@
 
 use cubist_mesh::math::{SymAdjugate, Vec3, add, cross, dot, norm, normalized, scale, sub};
 
+use crate::closest::{FourFaces, closest_of_four};
 use crate::guards::FaceCheck;
 
 /// Weight of the pull towards the quadric positions, relative to each vertex's share of the
@@ -56,22 +57,18 @@ const SAMPLES_PER_FACE: usize = 8;
 const MIN_SAMPLES: usize = 20_000;
 
 /// One sample of the input, an input face's centroid: position (normalised frame), weight
-/// (the face's area), and the range of its candidate faces in the `around` list.
+/// (the face's area), and the coarse vertex (local numbering) whose faces are its candidates.
 #[derive(Clone, Copy)]
 struct Sample {
     p: Vec3,
     w: f64,
-    faces: (u32, u32),
+    vertex: u32,
 }
 
 /// The conjugate-gradient solve stops when the preconditioned residual has shrunk by this
 /// factor, or after `CG_MAX_ITERATIONS`.
 const CG_TOLERANCE: f64 = 1e-6;
 const CG_MAX_ITERATIONS: usize = 100;
-
-/// Slack of the plane-distance bound in the matching (normalised frame, where the diagonal is
-/// 1): rounding moves either distance by ~1e-16.
-const PLANE_MARGIN: f64 = 1e-12;
 
 /// A polished vertex whose faces turn by more than this (degrees) goes back.
 pub const MAX_TURN_DEG: f64 = 20.0;
@@ -150,13 +147,9 @@ pub fn polish(input: &Input) -> Vec<(u32, Vec3)> {
         let [a, b, c] = f.map(corner);
         let w = 0.5 * norm(cross(sub(b, a), sub(c, a)));
         let l = local[input.coarse_of[f[0] as usize] as usize];
-        (w > 0.0 && l != u32::MAX).then(|| Sample {
-            p: scale(add(add(a, b), c), 1.0 / 3.0),
-            w,
-            faces: (around_start[l as usize], around_start[l as usize + 1]),
-        })
+        (w > 0.0 && l != u32::MAX).then(|| Sample { p: scale(add(add(a, b), c), 1.0 / 3.0), w, vertex: l })
     }));
-    let system = System::assemble(&samples, &around, &faces, &start);
+    let system = System::assemble(&samples, (&around_start, &around), &faces, &start);
     let mut delta = system.solve(&movable, &start);
     // Refuse moves that turn or squash a face; repeat until no face complains.
     loop {
@@ -211,7 +204,9 @@ struct System {
 }
 
 impl System {
-    fn assemble(samples: &[Sample], around: &[u32], faces: &[[u32; 3]], x: &[Vec3]) -> Self {
+    /// `around`: the faces around each coarse vertex (`around.1[around.0[l]..around.0[l + 1]]`
+    /// for vertex `l`), each sample's candidates.
+    fn assemble(samples: &[Sample], around: (&[u32], &[u32]), faces: &[[u32; 3]], x: &[Vec3]) -> Self {
         let mut rows: Vec<Row> = faces
             .iter()
             .map(|f| {
@@ -221,23 +216,28 @@ impl System {
                 Row { corners: *f, points, normal, m: [[0.0; 3]; 3], r: [0.0; 3] }
             })
             .collect();
-        for &Sample { p, w, faces: (f0, f1) } in samples {
+        // Each vertex's faces four at a time, for `closest_of_four`.
+        let (around_start, around) = around;
+        let mut fours = Vec::with_capacity(around.len().div_ceil(4) + around_start.len());
+        let mut fours_start = Vec::with_capacity(around_start.len());
+        for span in around_start.windows(2) {
+            fours_start.push(fours.len() as u32);
+            for ids in around[span[0] as usize..span[1] as usize].chunks(4) {
+                fours.push(FourFaces::new(ids, |s| rows[s as usize].points));
+            }
+        }
+        fours_start.push(fours.len() as u32);
+        for &Sample { p, w, vertex } in samples {
+            // The first face with the least distance, in the fan's order.
             let mut best: Option<(f64, u32, [f64; 3])> = None;
-            for &s in &around[f0 as usize..f1 as usize] {
-                let row = &rows[s as usize];
-                // The distance to a face's plane bounds the distance to the face from below:
-                // a face whose plane is farther than the best face so far cannot be closer
-                // (the margin is far above the rounding of either distance, so the same face
-                // wins as without the test).
-                if let Some((bd, _, _)) = best {
-                    let lb = dot(row.normal, sub(p, row.points[0])).abs() - PLANE_MARGIN;
-                    if lb > 0.0 && lb * lb > bd {
-                        continue;
+            let (f0, f1) = (fours_start[vertex as usize], fours_start[vertex as usize + 1]);
+            for four in &fours[f0 as usize..f1 as usize] {
+                let (d2, bary) = closest_of_four(p, four);
+                for lane in 0..four.len {
+                    if best.is_none_or(|(bd, _, _)| d2[lane] < bd) {
+                        best =
+                            Some((d2[lane], four.ids[lane], [bary[0][lane], bary[1][lane], bary[2][lane]]));
                     }
-                }
-                let (d2, beta) = closest_on_triangle(p, row.points);
-                if best.is_none_or(|(bd, _, _)| d2 < bd) {
-                    best = Some((d2, s, beta));
                 }
             }
             let Some((_, s, beta)) = best else { continue };
@@ -355,43 +355,4 @@ impl System {
         }
         d
     }
-}
-
-/// Squared distance from `p` to triangle `t` and the barycentric coordinates of the closest
-/// point [Ericson, Real-Time Collision Detection, 5.1.5].
-pub(crate) fn closest_on_triangle(p: Vec3, [a, b, c]: [Vec3; 3]) -> (f64, [f64; 3]) {
-    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
-    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
-    let bary = if d1 <= 0.0 && d2 <= 0.0 {
-        [1.0, 0.0, 0.0]
-    } else {
-        let bp = sub(p, b);
-        let (d3, d4) = (dot(ab, bp), dot(ac, bp));
-        let cp = sub(p, c);
-        let (d5, d6) = (dot(ab, cp), dot(ac, cp));
-        let vc = d1 * d4 - d3 * d2;
-        let vb = d5 * d2 - d1 * d6;
-        let va = d3 * d6 - d5 * d4;
-        if d3 >= 0.0 && d4 <= d3 {
-            [0.0, 1.0, 0.0]
-        } else if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-            let v = d1 / (d1 - d3);
-            [1.0 - v, v, 0.0]
-        } else if d6 >= 0.0 && d5 <= d6 {
-            [0.0, 0.0, 1.0]
-        } else if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-            let w = d2 / (d2 - d6);
-            [1.0 - w, 0.0, w]
-        } else if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-            let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-            [0.0, 1.0 - w, w]
-        } else {
-            let denom = 1.0 / (va + vb + vc);
-            let (v, w) = (vb * denom, vc * denom);
-            [1.0 - v - w, v, w]
-        }
-    };
-    let q = add(add(scale(a, bary[0]), scale(b, bary[1])), scale(c, bary[2]));
-    let e = sub(p, q);
-    (dot(e, e), bary)
 }
