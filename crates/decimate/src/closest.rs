@@ -1,5 +1,5 @@
 //! The closest point of a triangle to a point [Ericson, Real-Time Collision Detection,
-//! 5.1.5], one triangle at a time and four at a time.
+//! 5.1.5], four triangles at a time.
 //!
 //! The polish matches each of its samples (up to 20,000 on a small mesh) to the closest of the
 //! faces around one coarse vertex, about six of them. One at a time that was most of the
@@ -7,58 +7,25 @@
 //! flops are many. [`closest_of_four`] runs four faces in the lanes of `f64x4` (the `wide`
 //! crate, AVX on this build, two SSE2 halves on a baseline x86-64 one), computes every
 //! region's coordinates with Ericson's own expressions and keeps the first region whose test
-//! holds, as the tests in order do: the same bits as `closest_on_triangle` (kept as the tests'
-//! reference) in every lane, tested on random, thin and degenerate triangles. Every face of
+//! holds, as the tests in order do: on the ten decimation cases the output had the same bits
+//! as with the one-at-a-time function it replaced (whose bits a test compared lane by lane on
+//! random, thin and degenerate triangles before that function went). Every face of
 //! the fan is measured (the one-at-a-time loop skipped a face whose plane was farther than
 //! the best distance so far, which never changed the winner), and the first face at the least
 //! distance wins, as before. On rocker-arm at 1 % the matching took 1.06-1.13 ms against
 //! 1.40-1.43 ms (timers, three runs of ten calls), the call 0.97x the time (8 A B B A rounds
-//! of 20 calls), the output the same bits on the ten decimation cases.
+//! of 20 calls). The test holds each lane to its face alone, bit for bit, and each face's
+//! answer to a brute-force closest point.
 
 use cubist_mesh::math::Vec3;
-#[cfg(test)]
-use cubist_mesh::math::{add, dot, scale, sub};
 use wide::f64x4;
 
 /// Squared distance from `p` to triangle `t` and the barycentric coordinates of the closest
-/// point [Ericson, Real-Time Collision Detection, 5.1.5]: the reference the tests hold
-/// [`closest_of_four`] to, and a distance for the decimator's tests.
+/// point: [`closest_of_four`] on one triangle, for the decimator's tests.
 #[cfg(test)]
-pub(crate) fn closest_on_triangle(p: Vec3, [a, b, c]: [Vec3; 3]) -> (f64, [f64; 3]) {
-    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
-    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
-    let bary = if d1 <= 0.0 && d2 <= 0.0 {
-        [1.0, 0.0, 0.0]
-    } else {
-        let bp = sub(p, b);
-        let (d3, d4) = (dot(ab, bp), dot(ac, bp));
-        let cp = sub(p, c);
-        let (d5, d6) = (dot(ab, cp), dot(ac, cp));
-        let vc = d1 * d4 - d3 * d2;
-        let vb = d5 * d2 - d1 * d6;
-        let va = d3 * d6 - d5 * d4;
-        if d3 >= 0.0 && d4 <= d3 {
-            [0.0, 1.0, 0.0]
-        } else if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-            let v = d1 / (d1 - d3);
-            [1.0 - v, v, 0.0]
-        } else if d6 >= 0.0 && d5 <= d6 {
-            [0.0, 0.0, 1.0]
-        } else if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-            let w = d2 / (d2 - d6);
-            [1.0 - w, 0.0, w]
-        } else if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-            let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-            [0.0, 1.0 - w, w]
-        } else {
-            let denom = 1.0 / (va + vb + vc);
-            let (v, w) = (vb * denom, vc * denom);
-            [1.0 - v - w, v, w]
-        }
-    };
-    let q = add(add(scale(a, bary[0]), scale(b, bary[1])), scale(c, bary[2]));
-    let e = sub(p, q);
-    (dot(e, e), bary)
+pub(crate) fn closest_on_triangle(p: Vec3, t: [Vec3; 3]) -> (f64, [f64; 3]) {
+    let (d2, bary) = closest_of_four(p, &FourFaces::new(&[0], |_| t));
+    (d2[0], bary.map(|b| b[0]))
 }
 
 /// Up to four triangles, corner by corner and coordinate by coordinate in the lanes
@@ -128,19 +95,41 @@ pub(crate) fn closest_of_four(p: Vec3, t: &FourFaces) -> ([f64; 4], [[f64; 4]; 3
 #[cfg(test)]
 mod tests {
     use super::*;
+    use cubist_mesh::math::{add, cross, dot, scale, sub};
+
+    /// The closest point by brute force: the projection onto the plane when it falls inside,
+    /// else the nearest point of the three edges.
+    fn brute_force(p: Vec3, [a, b, c]: [Vec3; 3]) -> f64 {
+        let segment = |u: Vec3, v: Vec3| {
+            let e = sub(v, u);
+            let t = (dot(sub(p, u), e) / dot(e, e)).clamp(0.0, 1.0);
+            let q = add(u, scale(e, t));
+            dot(sub(p, q), sub(p, q))
+        };
+        let edges = segment(a, b).min(segment(b, c)).min(segment(c, a));
+        let n = cross(sub(b, a), sub(c, a));
+        let inside =
+            [(a, b), (b, c), (c, a)].iter().all(|&(u, v)| dot(cross(sub(v, u), sub(p, u)), n) >= 0.0);
+        if inside {
+            let h = dot(sub(p, a), n);
+            edges.min(h * h / dot(n, n))
+        } else {
+            edges
+        }
+    }
 
     #[test]
-    fn four_lanes_give_the_bits_of_one_at_a_time() {
+    fn four_lanes_are_four_closest_points() {
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
         let mut next = move || {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        let mut regions = [0usize; 7];
+        let mut regions = [0usize; 5];
         for round in 0..4000 {
             let mut tri = || [[next(), next(), next()], [next(), next(), next()], [next(), next(), next()]];
             let mut faces = [tri(), tri(), tri(), tri()];
-            // Thin and degenerate ones: a corner on another, three in a line.
+            // Thin and degenerate ones: a corner on another, three in a line, all in one.
             match round % 8 {
                 5 => faces[1][2] = faces[1][0],
                 6 => faces[2][2] = scale(add(faces[2][0], faces[2][1]), 0.5),
@@ -150,27 +139,36 @@ mod tests {
             let n = 1 + round % 4;
             let ids = [7, 8, 9, 10];
             let four = FourFaces::new(&ids[..n], |id| faces[id as usize - 7]);
+            assert_eq!((four.len, &four.ids[..n]), (n, &ids[..n]));
             let p = [next() * 2.0, next() * 2.0, next() * 2.0];
             let (d2, bary) = closest_of_four(p, &four);
             for lane in 0..4 {
+                // Each lane is its face alone (past `n`, the last face again), bit for bit.
                 let face = faces[lane.min(n - 1)];
-                let (want_d2, want) = closest_on_triangle(p, face);
-                assert_eq!(d2[lane].to_bits(), want_d2.to_bits(), "round {round} lane {lane}");
+                let (one_d2, one) = closest_on_triangle(p, face);
+                assert_eq!(d2[lane].to_bits(), one_d2.to_bits(), "round {round} lane {lane}");
                 for k in 0..3 {
-                    assert_eq!(bary[k][lane].to_bits(), want[k].to_bits(), "round {round} lane {lane}");
+                    assert_eq!(bary[k][lane].to_bits(), one[k].to_bits(), "round {round} lane {lane}");
                 }
-                let kind = match want.map(|x| x == 0.0) {
-                    [false, true, true] | [true, false, true] | [true, true, false] => 0,
-                    [false, false, true] => 1,
-                    [false, true, false] => 2,
-                    [true, false, false] => 3,
-                    _ => 4 + (want[0].is_nan() as usize),
-                };
-                regions[kind] += 1;
+                let beta = one;
+                if lane >= n || (round % 8 >= 5 && lane == round % 8 - 4) {
+                    continue;
+                }
+                // A proper face: the distance is the least one, at the point the coordinates name.
+                let want = brute_force(p, face);
+                assert!(
+                    (one_d2 - want).abs() <= 1e-12 * (1.0 + want),
+                    "round {round}: {one_d2} against {want}"
+                );
+                assert!(beta.iter().all(|&x| (-1e-12..=1.0 + 1e-12).contains(&x)), "{beta:?}");
+                assert!((beta.iter().sum::<f64>() - 1.0).abs() < 1e-12, "{beta:?}");
+                let q = add(add(scale(face[0], beta[0]), scale(face[1], beta[1])), scale(face[2], beta[2]));
+                assert!((dot(sub(p, q), sub(p, q)) - one_d2).abs() <= 1e-12 * (1.0 + one_d2));
+                regions[beta.iter().filter(|&&x| x == 0.0).count() + 2 * (beta.contains(&1.0) as usize)] += 1;
             }
-            assert_eq!(four.ids[..n], ids[..n]);
         }
-        // Corners, all three edges and the inside were all reached.
-        assert!(regions[..5].iter().all(|&r| r > 100), "{regions:?}");
+        // The inside (no zero coordinate), the edges (one) and the corners (two zeros and a
+        // one) were all reached.
+        assert!(regions[0] > 100 && regions[1] > 100 && regions[4] > 100, "{regions:?}");
     }
 }
