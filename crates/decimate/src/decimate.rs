@@ -95,6 +95,35 @@
 //! fast-simplification's time, within the host's spread, not below it. Against the baseline build of the same code the v3 build took 0.89x the time on
 //! rocker-arm, 0.91x on the bunny and 0.93x on igea-loop-1m to 20000 faces.
 //!
+//! That evening the host was quieter at first: fast-simplification's warm call on rocker-arm
+//! took 15-16 ms (29-36 ms in the afternoon's runs), and the build above measured 0.93 / 1.37
+//! and 0.95 / 1.36 there (18:25-18:34, 9 and 7 rounds): the afternoon's parity was the host's.
+//! Five changes followed, each with the same output bits on the ten cases: the set-up's
+//! sweeps on the calling thread when rayon's pool has one thread (`sweep.rs`), no prefetching
+//! below [`PREFETCH_FROM`], the face checks decided on squares (`guards::by_squares`), the
+//! first candidates from the closed-disk test's mask ([`Vertex::first_above`]) and the
+//! polish's closest points four faces at a time (`closest.rs`). Rocker-arm's call is now 122.7
+//! million instructions, all in the calling thread, against 107.1 + 21.4 million (callgrind).
+//! `--steady 3` adds a third ratio, the median of calls 3-5 (cubist's second call still
+//! faults in about three fresh huge pages, see `examples/decimate_file.rs`), cold / warm /
+//! steady, `--rounds 7` for all four cases: before the last change, 18:59-19:05, igea-loop-1m
+//! to 5000 faces 0.64 / 0.72 / 0.70, to 20000 0.69 / 0.78 / 0.72, the bunny 0.78 / 0.99 /
+//! 0.89, rocker-arm 0.87 / 1.11 / 1.08 (15.8 / 14.9 ms steady); with all five, 19:17-19:24,
+//! as the host grew busy: 0.63 / 0.69 / 0.69, 0.70 / 0.75 / 0.69, 0.72 / 1.01 / 0.83 and
+//! 0.69 / 0.83 / 0.83 (19.7 / 23.7 ms), and the small meshes alone at 19:25-19:27 (9 rounds)
+//! 0.71 / 0.78 / 0.72 and 0.73 / 0.95 / 0.81 (27.1 / 35.7 ms). So on a busy host every ratio
+//! is below 1; on a quiet one rocker-arm's warm and steady calls are 8-11 % above
+//! fast-simplification's and the bunny's warm call at it. Tried that evening and dropped:
+//! the refill in one pass with each bucket's smallest key as the new `last` (the same pops;
+//! 13.4 -> 17.1 million instructions in the refills, 1.07x the time), a bounding ball per face
+//! to skip closest-point tests in the polish (1.01x), Ericson's region tests without branches
+//! one face at a time (1.03x), candidates aligned to 16 bytes (1.01x), the polish with 10,000
+//! samples at least (0.97x the time for maxima 6-10 % higher: rocker-arm 1.61 % against 1.51 %
+//! full to coarse; not taken, as before), one block for the first candidates (the second
+//! call's fresh huge pages moved to the loop and the polish), glibc's allocator (rocker-arm's
+//! warm call the same, the bunny 0.94 against 0.88 warm, igea-loop-1m 0.84 against 0.74) and
+//! mimalloc without huge pages (`MIMALLOC_ALLOW_THP=0`: the bunny 0.95 / 1.09 cold / warm).
+//!
 //! Rocker-arm's warm gap is the work itself: after those changes its call is 118 million
 //! instructions in the calling thread (107.6 million built for x86-64-v3) and 0.575 million
 //! mispredicted branches (callgrind, one thread), against fast-simplification's 100-106
