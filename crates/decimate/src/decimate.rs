@@ -122,7 +122,12 @@
 //! full to coarse; not taken, as before), one block for the first candidates (the second
 //! call's fresh huge pages moved to the loop and the polish), glibc's allocator (rocker-arm's
 //! warm call the same, the bunny 0.94 against 0.88 warm, igea-loop-1m 0.84 against 0.74) and
-//! mimalloc without huge pages (`MIMALLOC_ALLOW_THP=0`: the bunny 0.95 / 1.09 cold / warm).
+//! mimalloc without transparent huge pages (`MIMALLOC_ALLOW_THP=0`; each process run after a
+//! fast-simplification worker as the script does, 9 rounds, medians cold / warm / steady):
+//! rocker-arm 20.8 / 17.6 / 15.7 ms against 20.6 / 21.3 / 15.6 ms, but the bunny 91.7 / 81.7 /
+//! 70.5 against 74.5 / 78.2 / 70.2 ms: the huge pages spare the bunny's first call thousands
+//! of small faults and cost rocker-arm's second call its three fresh ones. No setting wins
+//! both, and mimalloc's options are set only by the environment or an `unsafe` call.
 //!
 //! Rocker-arm's warm gap is the work itself: after those changes its call is 118 million
 //! instructions in the calling thread (107.6 million built for x86-64-v3) and 0.575 million
