@@ -96,8 +96,9 @@
 //! rocker-arm, 0.91x on the bunny and 0.93x on igea-loop-1m to 20000 faces.
 //!
 //! That evening the host was quieter at first: fast-simplification's warm call on rocker-arm
-//! took 15-16 ms (29-36 ms in the afternoon's runs), and the build above measured 0.93 / 1.37
-//! and 0.95 / 1.36 there (18:25-18:34, 9 and 7 rounds): the afternoon's parity was the host's.
+//! took 15-16 ms (29-36 ms in the afternoon's runs), and the build above measured 0.93 / 1.37,
+//! 1.22 / 1.62 and 0.94 / 1.36 there (18:09-18:20, three runs of 7 rounds; the bunny 0.82 /
+//! 1.14): the afternoon's parity was the host's.
 //! Five changes followed, each with the same output bits on the ten cases: the set-up's
 //! sweeps on the calling thread when rayon's pool has one thread (`sweep.rs`), no prefetching
 //! below [`PREFETCH_FROM`], the face checks decided on squares (`guards::by_squares`), the
