@@ -155,24 +155,23 @@ def run_case(spec, cubist, work, rounds, steady):
         if proc.returncode != 0:
             sys.exit(f"fast-simplification failed on {src}: {proc.stderr}")
         t = json.loads(proc.stdout.strip().splitlines()[-1])
-        timed["fast-simplification"].append((t["cold"], t["warm"], t["cold_cpu"], steady_of(t["calls"])))
+        calls = t["calls"]
+        timed["fast-simplification"].append((calls[0], calls[1], t["cold_cpu"], steady_of(calls)))
     simplified = np.load(result)
     fs_out = work / f"{stem}-fast-simplification.ply"
     fs = pymeshlab.MeshSet()
     fs.add_mesh(pymeshlab.Mesh(vertex_matrix=simplified["points"], face_matrix=simplified["tris"]))
     fs.save_current_mesh(str(fs_out), binary=True)
-    steady_ms = {}
+    steady_s = {}
     for name, out in (("cubist", cubist_out), ("fast-simplification", fs_out)):
-        cold, warm, cpu, steady_s = (median_or_none(column) for column in zip(*timed[name]))
+        cold, warm, cpu, steady_s[name] = (median_or_none(column) for column in zip(*timed[name]))
         rows.append((name, cold, warm, cpu, out))
-        steady_ms[name] = steady_s
-    kinds = (0, 1, 3) if steady else (0, 1)
-    ratios = [
-        tuple(c[k] / f[k] for k in kinds) for c, f in zip(timed["cubist"], timed["fast-simplification"])
-    ]
-    ratio = tuple(statistics.median(r[i] for r in ratios) for i in range(len(kinds)))
+    # The median of the rounds' ratios, per state (the columns of `timed`).
+    states = {"cold": 0, "warm": 1, "steady": 3} if steady else {"cold": 0, "warm": 1}
+    pairs = list(zip(timed["cubist"], timed["fast-simplification"]))
+    ratio = {state: statistics.median(c[k] / f[k] for c, f in pairs) for state, k in states.items()}
     if steady:
-        ratio = ratio + ((steady_ms["cubist"], steady_ms["fast-simplification"]),)
+        ratio["steady times"] = (steady_s["cubist"], steady_s["fast-simplification"])
 
     # pymeshlab
     pm = load(src)
@@ -217,11 +216,7 @@ def fs_worker(arrays, faces, result, calls):
         p_out, f_out = fast_simplification.simplify(points, tris, target_count=faces)
         times.append((time.perf_counter() - t, time.process_time() - c))
     np.savez(result, points=p_out, tris=f_out)
-    print(
-        json.dumps(
-            {"cold": times[0][0], "cold_cpu": times[0][1], "warm": times[1][0], "calls": [t for t, _ in times]}
-        )
-    )
+    print(json.dumps({"calls": [t for t, _ in times], "cold_cpu": times[0][1]}))
 
 
 def main():
@@ -258,7 +253,6 @@ def main():
         print("-" * len(header))
         for spec in cases:
             name, n_faces, faces, inp, results, ratio = run_case(spec, args.cubist, work, args.rounds, args.steady)
-            cold_ratio, warm_ratio = ratio[:2]
             print(
                 f"{name:<20} {faces:>7} {'(input)':<20} {'':>7} {'':>7} {'':>6} {n_faces:>6} {'':>24} {'':>24} "
                 f"{inp['nm_edges']:>8} {inp['nm_vertices']:>8} {inp['boundary_edges']:>9} {inp['self_intersecting']:>8}"
@@ -273,13 +267,13 @@ def main():
                 )
             steady = ""
             if args.steady:
-                steady_ratio, (c_ms, f_ms) = ratio[2], ratio[3]
+                c_s, f_s = ratio["steady times"]
                 steady = (
-                    f", steady {steady_ratio:.2f} ({c_ms * 1e3:.1f} / {f_ms * 1e3:.1f} ms,"
+                    f", steady {ratio['steady']:.2f} ({c_s * 1e3:.1f} / {f_s * 1e3:.1f} ms,"
                     f" median of calls 3-{args.steady + 2})"
                 )
             print(
-                f"{'':<20} {'':>7} cubist / fast-simplification time: cold {cold_ratio:.2f}, warm {warm_ratio:.2f}"
+                f"{'':<20} {'':>7} cubist / fast-simplification time: cold {ratio['cold']:.2f}, warm {ratio['warm']:.2f}"
                 f"{steady} (median of {args.rounds} alternated round{'s' if args.rounds > 1 else ''})"
             )
             sys.stdout.flush()

@@ -274,7 +274,7 @@ use crate::prefetch::prefetch;
 use crate::quadric::Quadric;
 use crate::queue::{Candidate, Queue};
 use crate::sweep::map_in_order;
-use crate::vertex::{UNKNOWN_FAN, Vertex};
+use crate::vertex::{MASKED_FAN_MAX, UNKNOWN_FAN, Vertex};
 use crate::{Error, Params, Rejections, Report, StopReason};
 
 /// Grid of the normalised frame, in bounding-box diagonals (see the module doc). `2^-40` is
@@ -371,12 +371,12 @@ struct State {
 
 /// The set-up's sweeps and the loop's pops prefetch ahead (`prefetch_sweep`,
 /// `State::prefetch_upcoming`) on meshes with at least this many vertices, those whose data
-/// outgrow the last-level cache (as `Local::DEFAULT`). On a smaller mesh what they would
+/// outgrow the last-level cache: the size from which the local rounds run too. On a smaller mesh what they would
 /// prefetch comes from the L2 or L3 cache soon enough, and issuing the hints costs more than
 /// it spares. Rocker-arm at 1 %, rounds of A B B A processes of 20 calls (fastest / median
 /// call): 0.97x / 0.98x the time without the sweeps' prefetches (8 rounds), and then 0.97x /
 /// 0.95x without the pops' (6 rounds); the bunny at 1 % 0.96x / 0.96x without the pops'.
-const PREFETCH_FROM: usize = 1 << 17;
+const PREFETCH_FROM: usize = Local::DEFAULT.min_vertices;
 
 /// Decimates `mesh` by quadric edge collapses until `params`' target, recording every
 /// collapse. `progress(done, planned)` is called every few thousand collapses with the
@@ -1378,8 +1378,8 @@ impl Fan {
 /// the one after it around `v`, and the earlier of the two in the list is where the search
 /// would meet it first.
 fn closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> Option<u32> {
-    /// Larger fans take the general path.
-    const MAX: usize = 16;
+    // Larger fans take the general path.
+    const MAX: usize = MASKED_FAN_MAX;
     let k = fan.len();
     if !(3..=MAX).contains(&k) {
         return None;
@@ -1429,7 +1429,7 @@ fn closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> Option<u32> {
 /// and the neighbour is above `v`. In storage order the corner after `v` comes first, unless
 /// `v` is the face's middle corner.
 fn first_above(v: u32, next: &[u32], prev: &[u32], middle: &[bool], after: &[usize]) -> u32 {
-    let mut before = [0usize; 16];
+    let mut before = [0usize; MASKED_FAN_MAX];
     for (i, &j) in after.iter().enumerate() {
         before[j] = i;
     }

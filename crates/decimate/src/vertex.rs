@@ -32,8 +32,12 @@ pub struct Vertex {
     pub first_above: u32,
 }
 
-/// [`Vertex::first_above`] when the fan is not a closed disk of at most 16 faces. No mask
-/// has every bit set: a closed disk of 16 faces lists at most 16 corners.
+/// The most faces a [`Vertex::first_above`] mask covers: two bits a face.
+pub const MASKED_FAN_MAX: usize = (u32::BITS / 2) as usize;
+
+/// [`Vertex::first_above`] when the fan is not a closed disk of at most [`MASKED_FAN_MAX`]
+/// faces. No mask has every bit set: a closed disk of `MASKED_FAN_MAX` faces lists at most
+/// that many corners, half of its bits.
 pub const UNKNOWN_FAN: u32 = u32::MAX;
 
 // Two cache lines, as the doc says.
