@@ -11,9 +11,10 @@
 //! (about a quarter of its time on this machine's virtual machine, where zeroing fresh pages
 //! is slow), later calls reuse pages the allocator already has. A library user decimating
 //! many meshes in one process sees the warm time, a command-line user the first.
-//! `calls_seconds` lists every call's time in order: with mimalloc the second call still
-//! faults in a few fresh transparent huge pages (three on rocker-arm at 1 %, about 2 ms each
-//! here), the third one, the fourth none.
+//! `calls_seconds` lists every call's time in order: the second call still faults in a fresh
+//! transparent huge page (one on rocker-arm at 1 %, 0.3-3.6 ms here depending on the host, see
+//! the allocator's note in the workspace's `Cargo.toml`; its allocations land a little
+//! differently from the first call's), later calls none.
 //!
 //! `scripts/compare_decimation.py` runs this; `cubist decimate` prints the same line.
 
