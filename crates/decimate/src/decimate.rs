@@ -265,6 +265,7 @@
 use cubist_mesh::geometry::Aabb;
 use cubist_mesh::math::{Vec3, add, cross, dot, normalized, scale, sub};
 use cubist_mesh::{Collapse, History, RemovedFace, TriMesh};
+use wide::u32x8;
 
 use crate::adjacency::Adjacency;
 use crate::branch_free::{Compact, corner_of, holds, select};
@@ -1394,27 +1395,31 @@ fn closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> Option<u32> {
         (next[i], prev[i]) = after_before;
         middle[i] = f[1] == v;
     }
+    // `where_next(x)`: the faces whose `n` is `x`, as a bit mask, all `k` compared at once in
+    // two vectors of eight lanes (a search with an early exit per step was most of this
+    // test's time: its exit, where `x` sits in the fan, is a guess for the branch predictor).
+    const _: () = assert!(MASKED_FAN_MAX == 16);
+    let lanes = [0, 8].map(|at| u32x8::new(std::array::from_fn(|i| next[at + i])));
+    let faces_mask = (1u32 << k) - 1;
+    let where_next = |x: u32| {
+        let x = u32x8::splat(x);
+        (lanes[0].simd_eq(x).to_bitmask() | lanes[1].simd_eq(x).to_bitmask() << 8) & faces_mask
+    };
     // Distinct `n` make the step a function. A walk that first comes back to face 0 after `k`
     // steps then went once around every face, so the `p` are the `n` in another order.
-    for i in 1..k {
-        for j in 0..i {
-            if next[i] == next[j] {
-                return None;
-            }
-        }
+    if (0..k).any(|i| where_next(next[i]) != 1 << i) {
+        return None;
     }
     // `after[i]`: the face that follows face `i`, across the edge to `prev[i]`.
-    let mut after = [0usize; MAX];
+    let mut after = [0u8; MAX];
     let mut at = 0;
     for step in 1..=k {
-        let mut j = 0;
-        while j < k && next[j] != prev[at] {
-            j += 1;
-        }
-        if j == k {
+        let found = where_next(prev[at]);
+        if found == 0 {
             return None;
         }
-        after[at] = j;
+        let j = found.trailing_zeros() as usize;
+        after[at] = j as u8;
         if j == 0 {
             return (step == k).then(|| first_above(v, &next[..k], &prev[..k], &middle[..k], &after[..k]));
         }
@@ -1428,15 +1433,15 @@ fn closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> Option<u32> {
 /// it (`after[i]`); each is listed at face `i` when that other face comes later in the list
 /// and the neighbour is above `v`. In storage order the corner after `v` comes first, unless
 /// `v` is the face's middle corner.
-fn first_above(v: u32, next: &[u32], prev: &[u32], middle: &[bool], after: &[usize]) -> u32 {
-    let mut before = [0usize; MASKED_FAN_MAX];
+fn first_above(v: u32, next: &[u32], prev: &[u32], middle: &[bool], after: &[u8]) -> u32 {
+    let mut before = [0u8; MASKED_FAN_MAX];
     for (i, &j) in after.iter().enumerate() {
-        before[j] = i;
+        before[j as usize] = i as u8;
     }
     let mut mask = 0;
     for i in 0..next.len() {
-        let next_here = before[i] > i && next[i] > v;
-        let prev_here = after[i] > i && prev[i] > v;
+        let next_here = before[i] as usize > i && next[i] > v;
+        let prev_here = after[i] as usize > i && prev[i] > v;
         let (first, second) = if middle[i] { (prev_here, next_here) } else { (next_here, prev_here) };
         mask |= (first as u32) << (2 * i) | (second as u32) << (2 * i + 1);
     }
