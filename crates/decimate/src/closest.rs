@@ -20,6 +20,8 @@
 use cubist_mesh::math::Vec3;
 use wide::f64x4;
 
+use crate::lanes::{Vec3x4, dot, gather, splat, sub};
+
 /// Squared distance from `p` to triangle `t` and the barycentric coordinates of the closest
 /// point: [`closest_of_four`] on one triangle, for the decimator's tests.
 #[cfg(test)]
@@ -32,7 +34,7 @@ pub(crate) fn closest_on_triangle(p: Vec3, t: [Vec3; 3]) -> (f64, [f64; 3]) {
 /// (`corners[k][i]`: coordinate `i` of corner `k`), with the index each stands for.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct FourFaces {
-    corners: [[f64x4; 3]; 3],
+    corners: [Vec3x4; 3],
     pub ids: [u32; 4],
     /// How many lanes hold a triangle; the others repeat the last one.
     pub len: usize,
@@ -46,7 +48,7 @@ impl FourFaces {
         assert!((1..=4).contains(&len));
         let ids: [u32; 4] = std::array::from_fn(|l| ids[l.min(len - 1)]);
         let faces = ids.map(corners_of);
-        let corners = std::array::from_fn(|k| std::array::from_fn(|i| f64x4::new(faces.map(|f| f[k][i]))));
+        let corners = std::array::from_fn(|k| gather(faces.map(|f| f[k])));
         Self { corners, ids, len }
     }
 }
@@ -55,9 +57,7 @@ impl FourFaces {
 /// barycentric coordinates (`bary[k][lane]`), bit for bit what it gives for each triangle.
 pub(crate) fn closest_of_four(p: Vec3, t: &FourFaces) -> ([f64; 4], [[f64; 4]; 3]) {
     let [a, b, c] = t.corners;
-    let p = p.map(f64x4::splat);
-    let sub = |x: [f64x4; 3], y: [f64x4; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
-    let dot = |x: [f64x4; 3], y: [f64x4; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let p = splat(p);
     let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
     let (d1, d2) = (dot(ab, ap), dot(ac, ap));
     let bp = sub(p, b);
@@ -87,7 +87,7 @@ pub(crate) fn closest_of_four(p: Vec3, t: &FourFaces) -> ([f64; 4], [[f64; 4]; 3
     pick(vc.simd_le(zero) & d1.simd_ge(zero) & d3.simd_le(zero), [one - v, v, zero]);
     pick(d3.simd_ge(zero) & d4.simd_le(d3), [zero, one, zero]);
     pick(d1.simd_le(zero) & d2.simd_le(zero), [one, zero, zero]);
-    let q: [f64x4; 3] = std::array::from_fn(|i| a[i] * bary[0] + b[i] * bary[1] + c[i] * bary[2]);
+    let q: Vec3x4 = std::array::from_fn(|i| a[i] * bary[0] + b[i] * bary[1] + c[i] * bary[2]);
     let e = sub(p, q);
     (dot(e, e).to_array(), bary.map(f64x4::to_array))
 }

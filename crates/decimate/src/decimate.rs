@@ -272,7 +272,7 @@ use crate::branch_free::{Compact, corner_of, holds, select};
 use crate::cells::Cells;
 use crate::guards::{self, FaceCheck, Guard, Marks};
 use crate::prefetch::prefetch;
-use crate::quadric::Quadric;
+use crate::quadric::{Quadric, QuadricX4};
 use crate::queue::{Candidate, Queue};
 use crate::sweep::map_in_order;
 use crate::vertex::{MASKED_FAN_MAX, UNKNOWN_FAN, Vertex};
@@ -711,16 +711,43 @@ impl State {
         Queue::from_blocks(&blocks)
     }
 
-    /// The queue entry for edge `(v, u)`, or `None` when it may never collapse.
+    /// The queue entries of the edges from `v` to each of `us`, in order, to `push`; none for
+    /// an edge that may never collapse (a locked endpoint, or both pinned). The quadric sums,
+    /// minimisers and costs are computed four edges at a time (`QuadricX4`, the scalar bits in
+    /// each lane); an edge placed otherwise than at its minimiser takes [`State::plan`].
+    ///
+    /// Planned one at a time, these were 13 % of rocker-arm's instructions at 1 % (the
+    /// re-queued edges of every collapse and the first candidates).
     #[inline]
-    fn candidate(&self, v: u32, u: u32) -> Option<Candidate> {
-        let (a, b) = if v < u { (v, u) } else { (u, v) };
-        if self.verts[a as usize].locked || self.verts[b as usize].locked {
-            return None;
+    fn candidates_to(&self, v: u32, us: &[u32], mut push: impl FnMut(Candidate)) {
+        let record = &self.verts[v as usize];
+        if record.locked {
+            return;
         }
-        let plan = self.plan(a, b)?;
-        let stamp = self.adj.version(a as usize).wrapping_add(self.adj.version(b as usize));
-        Some(Candidate::new(plan.cost, a, b, stamp))
+        for four in us.chunks(4) {
+            // Lanes past the last edge repeat it.
+            let lane = |l: usize| four[l.min(four.len() - 1)] as usize;
+            let sums = QuadricX4::sums(&record.q, std::array::from_fn(|l| &self.verts[lane(l)].q));
+            let (at, optimal) = sums.minimizers();
+            let costs = sums.evals(at).to_array();
+            for (l, &u) in four.iter().enumerate() {
+                let (a, b) = if v < u { (v, u) } else { (u, v) };
+                let (ra, rb) = (&self.verts[a as usize], &self.verts[b as usize]);
+                if ra.locked || rb.locked {
+                    continue;
+                }
+                let cost = if self.optimal_placement && optimal >> l & 1 != 0 && !ra.pinned && !rb.pinned {
+                    costs[l]
+                } else {
+                    match self.plan(a, b) {
+                        Some(plan) => plan.cost,
+                        None => continue,
+                    }
+                };
+                let stamp = self.adj.version(a as usize).wrapping_add(self.adj.version(b as usize));
+                push(Candidate::new(cost, a, b, stamp));
+            }
+        }
     }
 
     /// `false` when a candidate is out of date for sure: [`State::is_current`] on the stamps'
@@ -946,7 +973,7 @@ impl State {
     /// The candidates of the edges from `v` to its neighbours above it, to `push` (none for a
     /// locked or removed `v`); `neighbours` is scratch.
     #[inline]
-    fn edges_above(&self, v: u32, neighbours: &mut Vec<u32>, mut push: impl FnMut(Candidate)) {
+    fn edges_above(&self, v: u32, neighbours: &mut Vec<u32>, push: impl FnMut(Candidate)) {
         let record = &self.verts[v as usize];
         if record.locked || !self.vertex_alive[v as usize] {
             return;
@@ -957,11 +984,7 @@ impl State {
         } else {
             neighbours_above(&self.faces, fan, v, neighbours)
         };
-        for &u in &neighbours[..n] {
-            if let Some(c) = self.candidate(v, u) {
-                push(c);
-            }
-        }
+        self.candidates_to(v, &neighbours[..n], push);
     }
 
     /// Prefetches the data of `members` and their faces' corners, which the collapses in
@@ -1151,7 +1174,7 @@ impl State {
 
     /// Queues the edges around `v` afresh (their costs changed with `v`'s quadric and position).
     /// The candidates go to `push`.
-    fn requeue_around(&mut self, v: u32, mut push: impl FnMut(Candidate)) {
+    fn requeue_around(&mut self, v: u32, push: impl FnMut(Candidate)) {
         // The distinct neighbours in fan order (of first appearance), deduplicated by marks in
         // the vertex records, which `candidate` reads next anyway, instead of a linear search
         // over the neighbours found so far (re-queueing 0.31 -> 0.27 s on igea-loop-1m).
@@ -1164,11 +1187,7 @@ impl State {
             }
         }
         let n = fresh.len();
-        for i in 0..n {
-            if let Some(c) = self.candidate(v, self.neighbours[i]) {
-                push(c);
-            }
-        }
+        self.candidates_to(v, &self.neighbours[..n], push);
     }
 
     /// Fits the surviving vertices to the input surface (see the `polish` module) and writes

@@ -49,6 +49,7 @@ mod closest;
 mod decimate;
 mod error;
 mod guards;
+mod lanes;
 mod params;
 mod polish;
 mod prefetch;
