@@ -130,6 +130,46 @@
 //! of small faults and cost rocker-arm's second call its three fresh ones. No setting wins
 //! both, and mimalloc's options are set only by the environment or an `unsafe` call.
 //!
+//! Later that evening (20:30-21:45), three changes, each with the same output bits on the ten
+//! cases: mimalloc's v2 line instead of v3 (the workspace's `Cargo.toml` says why: half the
+//! huge pages, one fresh one in a process's second call instead of two, peak memory on
+//! igea-loop-1m to 5000 faces 264 MB against 294-299 MB), the closed-disk test's searches as
+//! compares of eight lanes (1.4 % fewer instructions, time within the noise) and the
+//! candidates planned four edges at a time (`QuadricX4` in `quadric.rs`: 0.92x / 0.93x the
+//! time in steady state, 10 and 8 rounds of A B B A; one at a time each plan waited on its
+//! solve's two divisions). Rocker-arm's call is now 117.1 million instructions. With mimalloc
+//! v2 alone (20:46-20:58, `--rounds 7 --steady 3`): 0.60 / 0.70 / 0.75, 0.67 / 0.80 / 0.79,
+//! the bunny 0.75 / 0.89 / 0.74, rocker-arm 0.92 / 1.27 / 0.96; with the closed-disk lanes
+//! too, on a quiet host at 21:15 (9 rounds), the bunny 0.63 / 0.89 / 0.89 and rocker-arm 0.74
+//! / 1.07 / 1.04 (15.9 / 15.2 ms). With all three, cold / warm / steady (`--rounds 9
+//! --steady 3`, the bunny and rocker-arm; igea-loop-1m with `--rounds 5`, a busier host):
+//! igea-loop-1m to 5000 faces 0.67 / 0.72 / 0.70, to 20000
+//! 0.75 / 0.93 / 0.98 (rounds disturbed by the host: cubist's steady calls 1.74 s where they
+//! take 1.2 s), the bunny 0.73 / 0.80 / 0.80 and 0.86 / 1.02 / 0.83, rocker-arm 0.77 / 1.14
+//! / 0.90 and 0.87 / 1.22 / 0.91 (16.8 / 19.8 and 16.2 / 17.2 ms steady). Rocker-arm's first
+//! and later calls are now below fast-simplification's; its second call is not. Doubling
+//! the face checks (each face checked twice) had taken the call to 1.15x the time for 11.7 %
+//! more instructions, so the loop's own work counts; but not every cut of it showed: the
+//! face checks four at a time in lanes (the same bits; gathering the corners into lanes cost
+//! most of what the lanes saved, 122.7 -> 121.3 million instructions, 1.06x the time, noisy),
+//! the touch off on small meshes (8 million fewer instructions, 1.01x: it overlaps the
+//! records' L2 misses), a touch of the records only (3 million fewer, 0.99x), the plan moved
+//! ahead of the topological guards (1.00x) and the closed-disk lanes rebuilt from the faces
+//! instead of loaded from the list just stored (to dodge a failed store-to-load forwarding;
+//! 1.03x) were dropped. On the second call: a fresh 2 MB page faults in 0.3 ms here, or
+//! 2.5-3.6 ms when the virtual machine's host has to back it (first touches of a map advised
+//! for huge pages, both within a minute); mimalloc's arena grew 11.7 -> 12.4 -> 12.8 MB over a
+//! process's first three calls (a probe of every allocation of 32 KB or more: the same
+//! allocations in the same order, landing a little differently), and neither
+//! `MIMALLOC_PURGE_DELAY`, `MIMALLOC_ARENA_EAGER_COMMIT` nor `MIMALLOC_EAGER_COMMIT_DELAY` kept
+//! the second call from faulting one page. The second call was also slower when the process
+//! started 0.3 or 1.5 s after the fast-simplification worker had exited (27.0-29.0 ms against
+//! 24.3-25.0 ms for calls 3-5 on a busy host), and with a spin of 0.3 or 1 s before the first
+//! call (the worker's imports busy its core for about a second first: 1.17 and 1.08 against
+//! 1.20), so neither the core's clock nor the worker's exit explains it; the set-up without
+//! rayon's pool (no worker thread started) measured 0.94x steady in one run and 1.03x in the
+//! next.
+//!
 //! Rocker-arm's warm gap is the work itself: after those changes its call is 118 million
 //! instructions in the calling thread (107.6 million built for x86-64-v3) and 0.575 million
 //! mispredicted branches (callgrind, one thread), against fast-simplification's 100-106
