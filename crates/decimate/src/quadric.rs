@@ -150,21 +150,9 @@ impl QuadricX4 {
         let m = &self.m;
         let (a00, a01, a02, a11, a12, a22) = (m[0], m[1], m[2], m[4], m[5], m[7]);
         let scale = (a00 + a11 + a22) / f64x4::splat(3.0);
-        // `SymAdjugate::of` and `SymAdjugate::solve`.
-        let c00 = a11 * a22 - a12 * a12;
-        let c01 = a02 * a12 - a01 * a22;
-        let c02 = a01 * a12 - a02 * a11;
-        let c11 = a00 * a22 - a02 * a02;
-        let c12 = a01 * a02 - a00 * a12;
-        let c22 = a00 * a11 - a01 * a01;
-        let det = a00 * c00 + a01 * c01 + a02 * c02;
-        let b = [-m[3], -m[6], -m[8]];
-        let inv = f64x4::splat(1.0) / det;
-        let p = [
-            (c00 * b[0] + c01 * b[1] + c02 * b[2]) * inv,
-            (c01 * b[0] + c11 * b[1] + c12 * b[2]) * inv,
-            (c02 * b[0] + c12 * b[1] + c22 * b[2]) * inv,
-        ];
+        let adj = SymAdjugate::of([a00, a01, a02, a11, a12, a22]);
+        let det = adj.det;
+        let p = adj.solve_scaled([-m[3], -m[6], -m[8]], f64x4::splat(1.0) / det);
         // `Some` exactly when the scalar tests pass: `scale > 0` (not NaN), `|det|` above the
         // threshold (not NaN), every coordinate finite.
         let conditioned = det.abs().simd_gt(f64x4::splat(DET_REL) * scale * scale * scale);

@@ -4,6 +4,8 @@
 //! Plain functions rather than a vector type keep the storage (`Vec<[f64; 3]>`) and the arithmetic
 //! the same thing, with no conversions in hot loops.
 
+use std::ops::{Add, Mul, Sub};
+
 /// A 3-vector.
 pub type Vec3 = [f64; 3];
 
@@ -41,18 +43,21 @@ pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
 /// `det A = a00 c00 + a01 c01 + a02 c02`, so `A x = b` is `x = C b / det` with one division,
 /// and Sylvester's leading minors (`a00`, `c22`, `det`) come for free. The decimator's
 /// quadric minimiser and the rotation fit's Newton step both solve such systems.
+///
+/// Generic over the number type so that the decimator's four-lane plans (`T = f64x4`) share
+/// these expressions with the scalar ones, and so their bits.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SymAdjugate {
+pub struct SymAdjugate<T = f64> {
     /// `[c00, c01, c02, c11, c12, c22]`.
-    pub c: [f64; 6],
+    pub c: [T; 6],
     /// `det A`.
-    pub det: f64,
+    pub det: T,
 }
 
-impl SymAdjugate {
+impl<T: Copy + Add<Output = T> + Sub<Output = T> + Mul<Output = T>> SymAdjugate<T> {
     /// Of the matrix with upper triangle `[a00, a01, a02, a11, a12, a22]`.
     #[inline]
-    pub fn of([a00, a01, a02, a11, a12, a22]: [f64; 6]) -> Self {
+    pub fn of([a00, a01, a02, a11, a12, a22]: [T; 6]) -> Self {
         let c00 = a11 * a22 - a12 * a12;
         let c01 = a02 * a12 - a01 * a22;
         let c02 = a01 * a12 - a02 * a11;
@@ -62,16 +67,23 @@ impl SymAdjugate {
         Self { c: [c00, c01, c02, c11, c12, c22], det: a00 * c00 + a01 * c01 + a02 * c02 }
     }
 
-    /// `A^-1 b = C b / det`.
+    /// `C b inv`: [`SymAdjugate::solve`] with `inv = 1 / det` given.
     #[inline]
-    pub fn solve(&self, b: Vec3) -> Vec3 {
+    pub fn solve_scaled(&self, b: [T; 3], inv: T) -> [T; 3] {
         let [c00, c01, c02, c11, c12, c22] = self.c;
-        let inv = 1.0 / self.det;
         [
             (c00 * b[0] + c01 * b[1] + c02 * b[2]) * inv,
             (c01 * b[0] + c11 * b[1] + c12 * b[2]) * inv,
             (c02 * b[0] + c12 * b[1] + c22 * b[2]) * inv,
         ]
+    }
+}
+
+impl SymAdjugate {
+    /// `A^-1 b = C b / det`.
+    #[inline]
+    pub fn solve(&self, b: Vec3) -> Vec3 {
+        self.solve_scaled(b, 1.0 / self.det)
     }
 }
 
