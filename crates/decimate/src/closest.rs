@@ -120,11 +120,8 @@ mod tests {
 
     #[test]
     fn four_lanes_are_four_closest_points() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = crate::testing::uniform(0x9e37_79b9_7f4a_7c15);
+        let mut next = move || uniform() - 0.5;
         let mut regions = [0usize; 5];
         for round in 0..4000 {
             let mut tri = || [[next(), next(), next()], [next(), next(), next()], [next(), next(), next()]];

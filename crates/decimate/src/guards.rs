@@ -255,11 +255,7 @@ mod tests {
 
     #[test]
     fn face_check_matches_the_square_root_form_at_its_thresholds() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::testing::uniform(0x2545_f491_4f6c_dd1d);
         // A random similarity (rotation, scale over 20 orders of magnitude, shift) applied to
         // a constructed pair, so that the rounding of every step varies.
         let mut cases = 0;

@@ -45,9 +45,9 @@ mod tests {
 
     #[test]
     fn lanes_have_the_scalar_bits() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut lcg = crate::testing::lcg(0x2545_f491_4f6c_dd1d);
         let mut next = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let state = lcg();
             ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((state % 7) as i32 - 3)
         };
         for _ in 0..1000 {

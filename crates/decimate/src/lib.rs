@@ -11,7 +11,8 @@
 //! > metrics", SIGGRAPH 1997.
 //!
 //! # Tour
-//! * [`quadric`]: the 4x4 error quadric and the optimal placement.
+//! * [`quadric`]: the 4x4 error quadric and the optimal placement, also four at a time in
+//!   the lanes of `lanes` (the vector helpers it shares with `closest`).
 //! * `adjacency`: per-vertex face lists that grow in one pool as edges collapse.
 //! * `guards`: the checks that keep the result manifold and free of flips and slivers
 //!   (link condition, boundary bridges, tetrahedra, normal turn, face quality).
@@ -57,6 +58,8 @@ pub mod quadric;
 mod queue;
 mod report;
 mod sweep;
+#[cfg(test)]
+mod testing;
 mod vertex;
 
 pub use decimate::{Decimated, decimate};

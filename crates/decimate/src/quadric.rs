@@ -203,11 +203,8 @@ mod tests {
     /// rank-deficient ones (a single plane, a crease) and tiny and huge scales mixed in.
     #[test]
     fn four_lanes_are_four_scalar_plans() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = crate::testing::uniform(0x9e37_79b9_7f4a_7c15);
+        let mut next = move || uniform() - 0.5;
         fn planes(next: &mut impl FnMut() -> f64, n: usize, scale: f64) -> Quadric {
             let mut q = Quadric::default();
             for _ in 0..n {

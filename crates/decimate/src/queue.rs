@@ -319,13 +319,10 @@ impl Queue {
 mod tests {
     use super::*;
 
-    /// A deterministic pseudo-random sequence (a 64-bit linear congruential generator).
+    /// A deterministic pseudo-random sequence: the top 31 bits of the crate's test generator.
     fn lcg(seed: u64) -> impl FnMut() -> u32 {
-        let mut state = seed;
-        move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 33) as u32
-        }
+        let mut next = crate::testing::lcg(seed);
+        move || (next() >> 33) as u32
     }
 
     /// `n` candidates `(i, i + 1)` with costs `1 + k / levels`, `k` random below `levels`.
