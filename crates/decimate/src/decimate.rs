@@ -1469,20 +1469,27 @@ fn closed_disk(v: u32, fan: &[u32], faces: &[[u32; 3]]) -> Option<u32> {
     if (0..k).any(|i| where_next(next[i]) != 1 << i) {
         return None;
     }
-    // `after[i]`: the face that follows face `i`, across the edge to `prev[i]`.
+    // `after[i]`: the face that follows face `i`, across the edge to `prev[i]`; a face with
+    // none (a boundary edge) ends the test. Each is found on its own, so the compares of all
+    // `k` overlap; the walk then follows the table, one byte load a step (it found each next
+    // face by a compare of the lanes before, a chain of `k` compares, each waiting on the
+    // last: the test was 7 % of rocker-arm's time at 1 % for 3 % of its instructions).
     let mut after = [0u8; MAX];
+    let mut all_found = true;
+    for i in 0..k {
+        let found = where_next(prev[i]);
+        all_found &= found != 0;
+        after[i] = found.trailing_zeros() as u8;
+    }
+    if !all_found {
+        return None;
+    }
     let mut at = 0;
     for step in 1..=k {
-        let found = where_next(prev[at]);
-        if found == 0 {
-            return None;
-        }
-        let j = found.trailing_zeros() as usize;
-        after[at] = j as u8;
-        if j == 0 {
+        at = after[at] as usize;
+        if at == 0 {
             return (step == k).then(|| first_above(v, &next[..k], &prev[..k], &middle[..k], &after[..k]));
         }
-        at = j;
     }
     None
 }
