@@ -1506,9 +1506,12 @@ fn first_above(v: u32, next: &[u32], prev: &[u32], middle: &[bool], after: &[u8]
     }
     let mut mask = 0;
     for i in 0..next.len() {
-        let next_here = before[i] as usize > i && next[i] > v;
-        let prev_here = after[i] as usize > i && prev[i] > v;
-        let (first, second) = if middle[i] { (prev_here, next_here) } else { (next_here, prev_here) };
+        // Without branches: which neighbour is listed first depends on the face's storage
+        // order, which the predictor cannot learn.
+        let next_here = (before[i] as usize > i) & (next[i] > v);
+        let prev_here = (after[i] as usize > i) & (prev[i] > v);
+        let m = middle[i];
+        let (first, second) = ((m & prev_here) | (!m & next_here), (m & next_here) | (!m & prev_here));
         mask |= (first as u32) << (2 * i) | (second as u32) << (2 * i + 1);
     }
     mask
