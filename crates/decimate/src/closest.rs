@@ -35,9 +35,8 @@ pub(crate) fn closest_on_triangle(p: Vec3, t: [Vec3; 3]) -> (f64, [f64; 3]) {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct FourFaces {
     corners: [Vec3x4; 3],
+    /// The lanes past the triangles given repeat the last one.
     pub ids: [u32; 4],
-    /// How many lanes hold a triangle; the others repeat the last one.
-    pub len: usize,
 }
 
 impl FourFaces {
@@ -49,7 +48,7 @@ impl FourFaces {
         let ids: [u32; 4] = std::array::from_fn(|l| ids[l.min(len - 1)]);
         let faces = ids.map(corners_of);
         let corners = std::array::from_fn(|k| gather(faces.map(|f| f[k])));
-        Self { corners, ids, len }
+        Self { corners, ids }
     }
 }
 
@@ -136,7 +135,7 @@ mod tests {
             let n = 1 + round % 4;
             let ids = [7, 8, 9, 10];
             let four = FourFaces::new(&ids[..n], |id| faces[id as usize - 7]);
-            assert_eq!((four.len, &four.ids[..n]), (n, &ids[..n]));
+            assert_eq!(four.ids, std::array::from_fn(|l| ids[l.min(n - 1)]));
             let p = [next() * 2.0, next() * 2.0, next() * 2.0];
             let (d2, bary) = closest_of_four(p, &four);
             for lane in 0..4 {

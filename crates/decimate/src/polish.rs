@@ -38,6 +38,7 @@
 
 use cubist_mesh::math::{SymAdjugate, Vec3, add, cross, dot, norm, normalized, scale, sub};
 
+use crate::branch_free::select;
 use crate::closest::{FourFaces, closest_of_four};
 use crate::guards::FaceCheck;
 
@@ -228,19 +229,27 @@ impl System {
         }
         fours_start.push(fours.len() as u32);
         for &Sample { p, w, vertex } in samples {
-            // The first face with the least distance, in the fan's order.
-            let mut best: Option<(f64, u32, [f64; 3])> = None;
+            // The first face with the least distance, in the fan's order: the first lane
+            // always, then any lane strictly closer. Without branches (which lane wins is
+            // anyone's guess), over all four lanes of each group: the lanes past its faces
+            // repeat its last face, at the same distance, so they never win.
             let (f0, f1) = (fours_start[vertex as usize], fours_start[vertex as usize + 1]);
+            if f0 == f1 {
+                continue;
+            }
+            let (mut best, mut s, mut beta, mut first) = (0.0, 0u32, [0.0; 3], true);
             for four in &fours[f0 as usize..f1 as usize] {
                 let (d2, bary) = closest_of_four(p, four);
-                for lane in 0..four.len {
-                    if best.is_none_or(|(bd, _, _)| d2[lane] < bd) {
-                        best =
-                            Some((d2[lane], four.ids[lane], [bary[0][lane], bary[1][lane], bary[2][lane]]));
+                for lane in 0..4 {
+                    let take = first | (d2[lane] < best);
+                    first = false;
+                    best = if take { d2[lane] } else { best };
+                    s = select(take, four.ids[lane], s);
+                    for (b, coords) in beta.iter_mut().zip(&bary) {
+                        *b = if take { coords[lane] } else { *b };
                     }
                 }
             }
-            let Some((_, s, beta)) = best else { continue };
             let Row { normal, m, r, .. } = &mut rows[s as usize];
             let np = dot(*normal, p);
             for k in 0..3 {
