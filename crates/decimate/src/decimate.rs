@@ -170,7 +170,40 @@
 //! rayon's pool (no worker thread started) measured 0.94x steady in one run and 1.03x in the
 //! next.
 //!
-//! Rocker-arm's warm gap is the work itself: after those changes its call is 118 million
+//! At 22:30-23:20 that night, four changes, each with the same output bits on the ten cases:
+//! release builds that abort on a panic (the workspace's `Cargo.toml`; 3 % fewer instructions,
+//! 0.97x / 0.95x the time on rocker-arm / the bunny), the closed-disk test finding every
+//! face's successor on its own before walking a table of them (it had been a chain of
+//! dependent compares: 7 % of rocker-arm's samples for 3 % of its instructions, now 3.6 %;
+//! 0.97x / 0.96x), its mask without branches (first_above 1.6 % -> 1.0 % of the samples) and
+//! the polish's closest face per sample chosen without branches over all four lanes (0.965x /
+//! 0.97x). Against the build before them, medians of calls 3-6 of alternated processes
+//! (`RAYON_NUM_THREADS=1`, 23:15): 0.925x the time on rocker-arm (13.9 against 15.0 ms, 16
+//! rounds) and 0.925x on the bunny (61.5 against 66.5 ms, 8), 115.2 against 117.0 million
+//! instructions on rocker-arm. `--rounds 15 --steady 3`, three runs of the small meshes
+//! (23:09-23:11): rocker-arm 0.64 / 0.92 / 0.87, 0.70 / 0.96 / 0.87 and 0.94 / 1.39 / 0.90,
+//! the bunny 0.59 / 0.77 / 0.69, 0.60 / 0.80 / 0.76 and 0.55 / 0.74 / 0.75; igea-loop-1m
+//! (`--rounds 5`, 23:00-23:06, one change earlier) 0.63 / 0.74 / 0.73 to 5000 faces and 0.66 /
+//! 0.74 / 0.75 to 20000. Rocker-arm's second call is what moves: in the 0.94 / 1.39 run its
+//! first two calls took 23 and 21 ms and its later ones 13.5. Counted in the process
+//! (`/proc/self/stat`, each process after a fast-simplification worker as the script runs
+//! them), the second call faults exactly one page, a 2 MB transparent huge page, and the later
+//! calls none; the same fault cost 0-12 ms (second calls of 14.0-25.9 ms against 13.3-14.8 ms
+//! for the later ones), with no compaction stall (`/proc/vmstat`), so it is the host backing a
+//! fresh page. Touching 16 MB and freeing it before the first call, with mimalloc's purging
+//! off, took the first two calls to 15.1 / 14.6 ms against 23.2 / 20.2: fresh memory is what
+//! the first and second calls pay for on this machine. Tried and dropped there: a pool of the
+//! decimator's large buffers kept between calls (the fresh page moved to the third call, and
+//! more of them), each face of a collapse's fan sent to its list without a branch (1.04x), the
+//! neighbours of a re-queued vertex deduplicated by compares of eight lanes instead of marks
+//! (1.03x), one division per closest-point test instead of four (within the noise), rows of
+//! the quadric sums listed instead of mapped (within the noise), the refill's minimum without
+//! a branch (a larger share of the samples), `#[inline(always)]` on `evaluate` and `collapse`
+//! (1.13x) or `#[inline(never)]` on the re-queueing (1.07x), `MIMALLOC_PURGE_DELAY=-1` (the
+//! second call 2.7 ms faster in one run and no faster in the next) and jemalloc with its
+//! purging off (the first two calls 26.2 / 20.4 ms against 18.1 / 16.0).
+//!
+//! Rocker-arm's warm gap was the work itself before the last changes: its call was 118 million
 //! instructions in the calling thread (107.6 million built for x86-64-v3) and 0.575 million
 //! mispredicted branches (callgrind, one thread), against fast-simplification's 100-106
 //! million and 0.59 million, and the simulated cache misses are no more than
