@@ -31,7 +31,7 @@ fast-simplification called a second time) misstates the ratio by up to 1.5x.
 the ratio line the median of the rounds' ratios. `--steady K` adds K more calls to each
 process and a third ratio, "steady": the median of calls 3 to K + 2 (what a long-running
 process pays per mesh once its allocator has settled: with mimalloc, cubist's second call
-still faults in a fresh transparent huge page, 0.3-3.6 ms on this machine depending on the
+still faults in a fresh transparent huge page, 0-12 ms on this machine depending on the
 host, and its later calls none; see `examples/decimate_file.rs`). On a shared host one round is noise (an A/A
 comparison of one build with itself gave ratios from 0.8 to 1.2); five rounds or more make a
 measurement.

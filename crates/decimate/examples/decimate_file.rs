@@ -12,7 +12,7 @@
 //! is slow), later calls reuse pages the allocator already has. A library user decimating
 //! many meshes in one process sees the warm time, a command-line user the first.
 //! `calls_seconds` lists every call's time in order: the second call still faults in a fresh
-//! transparent huge page (one on rocker-arm at 1 %, 0.3-3.6 ms here depending on the host, see
+//! transparent huge page (one on rocker-arm at 1 %, 0-12 ms here depending on the host, see
 //! the allocator's note in the workspace's `Cargo.toml`; its allocations land a little
 //! differently from the first call's), later calls none.
 //!
