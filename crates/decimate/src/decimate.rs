@@ -180,9 +180,10 @@
 //! 0.97x). Against the build before them, medians of calls 3-6 of alternated processes
 //! (`RAYON_NUM_THREADS=1`, 23:15): 0.925x the time on rocker-arm (13.9 against 15.0 ms, 16
 //! rounds) and 0.925x on the bunny (61.5 against 66.5 ms, 8), 115.2 against 117.0 million
-//! instructions on rocker-arm. `--rounds 15 --steady 3`, three runs of the small meshes
-//! (23:09-23:11): rocker-arm 0.64 / 0.92 / 0.87, 0.70 / 0.96 / 0.87 and 0.94 / 1.39 / 0.90,
-//! the bunny 0.59 / 0.77 / 0.69, 0.60 / 0.80 / 0.76 and 0.55 / 0.74 / 0.75; igea-loop-1m
+//! instructions on rocker-arm. `--rounds 15 --steady 3`, four runs of the small meshes
+//! (23:09-23:26): rocker-arm 0.64 / 0.92 / 0.87, 0.70 / 0.96 / 0.87, 0.94 / 1.39 / 0.90 and
+//! 0.73 / 1.06 / 0.83, the bunny 0.59 / 0.77 / 0.69, 0.60 / 0.80 / 0.76, 0.55 / 0.74 / 0.75
+//! and 0.59 / 0.76 / 0.73; igea-loop-1m
 //! (`--rounds 5`, 23:00-23:06, one change earlier) 0.63 / 0.74 / 0.73 to 5000 faces and 0.66 /
 //! 0.74 / 0.75 to 20000. Rocker-arm's second call is what moves: in the 0.94 / 1.39 run its
 //! first two calls took 23 and 21 ms and its later ones 13.5. Counted in the process
