@@ -609,7 +609,9 @@ impl Frame {
     /// A position in the input's units, in the frame, on its grid.
     #[inline]
     fn to_frame(self, p: Vec3) -> Vec3 {
-        scale(sub(p, self.center), 1.0 / self.diag).map(to_grid)
+        // Listed, not mapped: `array::map` compiled to a call here.
+        let [x, y, z] = scale(sub(p, self.center), 1.0 / self.diag);
+        [to_grid(x), to_grid(y), to_grid(z)]
     }
 
     /// A position in the frame, in the input's units.

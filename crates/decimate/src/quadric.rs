@@ -122,9 +122,12 @@ impl QuadricX4 {
     #[inline]
     pub fn sums(q: &Quadric, others: [&Quadric; 4]) -> Self {
         // Entries 0-7 as two 4x4 blocks (one contiguous load per quadric, then a transpose),
-        // entries 8 and 9 one by one.
+        // entries 8 and 9 one by one. Listed, not mapped: `array::map` compiled to a call in
+        // the first candidates' sweep.
+        let [o0, o1, o2, o3] = others;
         let block = |at: usize| {
-            f64x4::transpose(others.map(|o| f64x4::new([o.m[at], o.m[at + 1], o.m[at + 2], o.m[at + 3]])))
+            let row = |o: &Quadric| f64x4::new([o.m[at], o.m[at + 1], o.m[at + 2], o.m[at + 3]]);
+            f64x4::transpose([row(o0), row(o1), row(o2), row(o3)])
         };
         let ([m0, m1, m2, m3], [m4, m5, m6, m7]) = (block(0), block(4));
         let lanes = [
@@ -136,8 +139,8 @@ impl QuadricX4 {
             m5,
             m6,
             m7,
-            f64x4::new(others.map(|o| o.m[8])),
-            f64x4::new(others.map(|o| o.m[9])),
+            f64x4::new([o0.m[8], o1.m[8], o2.m[8], o3.m[8]]),
+            f64x4::new([o0.m[9], o1.m[9], o2.m[9], o3.m[9]]),
         ];
         // Addition commutes bit for bit, so `q + other` is `other + q` whichever endpoint is `a`.
         Self { m: std::array::from_fn(|k| f64x4::splat(q.m[k]) + lanes[k]) }
