@@ -170,23 +170,25 @@
 //! rayon's pool (no worker thread started) measured 0.94x steady in one run and 1.03x in the
 //! next.
 //!
-//! At 22:30-23:20 that night, four changes, each with the same output bits on the ten cases:
+//! At 22:30-23:30 that night, five changes, each with the same output bits on the ten cases:
 //! release builds that abort on a panic (the workspace's `Cargo.toml`; 3 % fewer instructions,
 //! 0.97x / 0.95x the time on rocker-arm / the bunny), the closed-disk test finding every
 //! face's successor on its own before walking a table of them (it had been a chain of
 //! dependent compares: 7 % of rocker-arm's samples for 3 % of its instructions, now 3.6 %;
 //! 0.97x / 0.96x), its mask without branches (first_above 1.6 % -> 1.0 % of the samples) and
 //! the polish's closest face per sample chosen without branches over all four lanes (0.965x /
-//! 0.97x). Against the build before them, medians of calls 3-6 of alternated processes
-//! (`RAYON_NUM_THREADS=1`, 23:15): 0.925x the time on rocker-arm (13.9 against 15.0 ms, 16
-//! rounds) and 0.925x on the bunny (61.5 against 66.5 ms, 8), 115.2 against 117.0 million
-//! instructions on rocker-arm. `--rounds 15 --steady 3`, four runs of the small meshes
-//! (23:09-23:26): rocker-arm 0.64 / 0.92 / 0.87, 0.70 / 0.96 / 0.87, 0.94 / 1.39 / 0.90 and
-//! 0.73 / 1.06 / 0.83, the bunny 0.59 / 0.77 / 0.69, 0.60 / 0.80 / 0.76, 0.55 / 0.74 / 0.75
-//! and 0.59 / 0.76 / 0.73; igea-loop-1m
-//! (`--rounds 5`, 23:00-23:06, one change earlier) 0.63 / 0.74 / 0.73 to 5000 faces and 0.66 /
-//! 0.74 / 0.75 to 20000. Rocker-arm's second call is what moves: in the 0.94 / 1.39 run its
-//! first two calls took 23 and 21 ms and its later ones 13.5. Counted in the process
+//! 0.97x), then small arrays listed instead of mapped in the frame mapping and the quadric
+//! sums (`array::map` had compiled to out-of-line calls, 32,000 on rocker-arm: 114.2 against
+//! 115.2 million instructions, 0.99x). Against the build before the first four, medians of
+//! calls 3-6 of alternated processes (`RAYON_NUM_THREADS=1`, 23:15): 0.925x the time on
+//! rocker-arm (13.9 against 15.0 ms, 16 rounds) and 0.925x on the bunny (61.5 against 66.5 ms,
+//! 8), 115.2 against 117.0 million instructions on rocker-arm. `--rounds 15 --steady 3`, four
+//! runs of the small meshes (23:09-23:26, before the fifth change): rocker-arm 0.64 / 0.92 /
+//! 0.87, 0.70 / 0.96 / 0.87, 0.94 / 1.39 / 0.90 and 0.73 / 1.06 / 0.83, the bunny 0.59 / 0.77
+//! / 0.69, 0.60 / 0.80 / 0.76, 0.55 / 0.74 / 0.75 and 0.59 / 0.76 / 0.73; igea-loop-1m
+//! (`--rounds 5`, 23:00-23:06, before the last two changes) 0.63 / 0.74 / 0.73 to 5000 faces
+//! and 0.66 / 0.74 / 0.75 to 20000. Rocker-arm's second call is what moves: in the 0.94 / 1.39
+//! run its first two calls took 23 and 21 ms and its later ones 13.5. Counted in the process
 //! (`/proc/self/stat`, each process after a fast-simplification worker as the script runs
 //! them), the second call faults exactly one page, a 2 MB transparent huge page, and the later
 //! calls none; the same fault cost 0-12 ms (second calls of 14.0-25.9 ms against 13.3-14.8 ms
