@@ -199,14 +199,14 @@
 //! decimator's large buffers kept between calls (the fresh page moved to the third call, and
 //! more of them), each face of a collapse's fan sent to its list without a branch (1.04x), the
 //! neighbours of a re-queued vertex deduplicated by compares of eight lanes instead of marks
-//! (1.03x), one division per closest-point test instead of four (within the noise), rows of
-//! the quadric sums listed instead of mapped (within the noise), the refill's minimum without
-//! a branch (a larger share of the samples), `#[inline(always)]` on `evaluate` and `collapse`
-//! (1.13x) or `#[inline(never)]` on the re-queueing (1.07x), `MIMALLOC_PURGE_DELAY=-1` (the
-//! second call 2.7 ms faster in one run and no faster in the next), jemalloc with its purging
-//! off (the first two calls 26.2 / 20.4 ms against 18.1 / 16.0), the history's and the fan's
-//! small copies pushed one by one instead of by `memcpy` (more instructions, no faster) and
-//! rayon's pool started before the mesh is read (the second call still faults its one page).
+//! (1.03x), one division per closest-point test instead of four (within the noise), the
+//! refill's minimum without a branch (a larger share of the samples), `#[inline(always)]` on
+//! `evaluate` and `collapse` (1.13x) or `#[inline(never)]` on the re-queueing (1.07x),
+//! `MIMALLOC_PURGE_DELAY=-1` (the second call 2.7 ms faster in one run and no faster in the
+//! next), jemalloc with its purging off (the first two calls 26.2 / 20.4 ms against 18.1 /
+//! 16.0), the history's and the fan's small copies pushed one by one instead of by `memcpy`
+//! (more instructions, no faster) and rayon's pool started before the mesh is read (the second
+//! call still faults its one page).
 //!
 //! Rocker-arm's warm gap was the work itself before the last changes: its call was 118 million
 //! instructions in the calling thread (107.6 million built for x86-64-v3) and 0.575 million
