@@ -12,6 +12,8 @@
 //! *mean* squared distance: a squared length, which is what the decimator reports as a
 //! collapse's error.
 
+use std::ops::{Add, Mul};
+
 use cubist_mesh::math::{SymAdjugate, Vec3};
 use wide::f64x4;
 
@@ -77,14 +79,7 @@ impl Quadric {
     /// against rounding (the exact value is a sum of squares).
     #[inline]
     pub fn eval(&self, p: Vec3) -> f64 {
-        let [x, y, z] = p;
-        let m = &self.m;
-        let v = m[0] * x * x
-            + m[4] * y * y
-            + m[7] * z * z
-            + 2.0 * (m[1] * x * y + m[2] * x * z + m[5] * y * z)
-            + 2.0 * (m[3] * x + m[6] * y + m[8] * z)
-            + m[9];
+        let v = quadratic_form(&self.m, p, 2.0);
         if v > 0.0 { v } else { 0.0 }
     }
 
@@ -170,16 +165,23 @@ impl QuadricX4 {
     /// [`Quadric::eval`] in each lane, at lane `l`'s point of `p`.
     #[inline]
     pub fn evals(&self, p: Vec3x4) -> f64x4 {
-        let ([x, y, z], m, two) = (p, &self.m, f64x4::splat(2.0));
-        let v = m[0] * x * x
-            + m[4] * y * y
-            + m[7] * z * z
-            + two * (m[1] * x * y + m[2] * x * z + m[5] * y * z)
-            + two * (m[3] * x + m[6] * y + m[8] * z)
-            + m[9];
+        let v = quadratic_form(&self.m, p, f64x4::splat(2.0));
         let zero = f64x4::splat(0.0);
         v.simd_gt(zero).select(v, zero)
     }
+}
+
+/// `(p, 1)^T Q (p, 1)` for the upper triangle `m` of `Q` (`two` is 2 in `T`): the one
+/// expression of [`Quadric::eval`] and [`QuadricX4::evals`], so that each lane has the
+/// scalar bits.
+#[inline]
+fn quadratic_form<T: Copy + Add<Output = T> + Mul<Output = T>>(m: &[T; 10], [x, y, z]: [T; 3], two: T) -> T {
+    m[0] * x * x
+        + m[4] * y * y
+        + m[7] * z * z
+        + two * (m[1] * x * y + m[2] * x * z + m[5] * y * z)
+        + two * (m[3] * x + m[6] * y + m[8] * z)
+        + m[9]
 }
 
 #[cfg(test)]
