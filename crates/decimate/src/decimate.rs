@@ -208,6 +208,29 @@
 //! (more instructions, no faster) and rayon's pool started before the mesh is read (the second
 //! call still faults its one page).
 //!
+//! What backs a fresh page here (2026-12-18): this virtual machine's kernel runs free page
+//! reporting (`page_reporting.page_reporting_order=11` on its command line, `virtio_balloon`):
+//! free blocks of 8 MB go back to the host about two seconds after they are freed, and the
+//! host backs them again at their next first touch. A process started right after the
+//! fast-simplification worker gets pages the worker freed a moment ago, still backed; started
+//! three seconds later (`callsfs`-style rounds, 8 of them), rocker-arm's first three calls took
+//! 20.6 / 19.3 / 15.1 ms and the later ones 13.1, against fast-simplification's 24.4 / 15.0.
+//! The one fresh 2 MB region of the second call comes from the allocator's layout: mimalloc
+//! places the same allocations a little differently in each call (the same way in every
+//! process: one probe of every allocation of 4 KB or more, six calls, found the region's
+//! first touch at the same call and the same allocation every time). Tried that night and
+//! dropped, each moving the fresh region rather than removing it: the queue's main bucket
+//! reserved at twice its first candidates instead of doubling once (the new region then
+//! held the reserved bucket), the first candidates in one block (two new regions), every
+//! bucket reserved at the capacity it reached in the previous call (three over five calls),
+//! and snmalloc instead of mimalloc (first calls 19.5 / 16.3 / 15.2 ms against 14.3 / 13.0 /
+//! 13.1, 2,500 small faults in the first). No allocator setting reachable without `unsafe`
+//! (`MIMALLOC_ALLOW_THP=0`, `MIMALLOC_PURGE_DELAY=-1`, both) made the second call reliably
+//! faster in 12-round runs. The same build measured a warm ratio of 1.02 at 00:31
+//! (`--rounds 15 --steady 3`: rocker-arm 0.63 / 1.02 / 0.91, 13.4 / 14.6 ms steady; the bunny
+//! 0.55 / 0.85 / 0.81), and in two 12-round runs of the call positions alone a second call of
+//! 14.71 against 14.74 ms and of 13.44 against 14.59 ms.
+//!
 //! Rocker-arm's warm gap was the work itself before the last changes: its call was 118 million
 //! instructions in the calling thread (107.6 million built for x86-64-v3) and 0.575 million
 //! mispredicted branches (callgrind, one thread), against fast-simplification's 100-106
