@@ -3,8 +3,8 @@
 //! Whether a face holds a vertex, where in the face it is, whether a neighbour was seen
 //! before: the answers follow the order in which the corners happen to be stored, which no
 //! branch predictor learns, and as branches they were most of the decimation's mispredicted
-//! branches (see "Mispredicted branches" in the crate's `PERFORMANCE.md`). These compute the answer with
-//! arithmetic instead.
+//! branches (see "Mispredicted branches" in the crate's `PERFORMANCE.md`). These compute the
+//! answer with arithmetic instead.
 
 /// `if c { a } else { b }` as arithmetic, which the compiler cannot turn back into a branch.
 #[inline]

@@ -48,7 +48,7 @@ mod tests {
         let mut lcg = crate::testing::lcg(0x2545_f491_4f6c_dd1d);
         let mut next = move || {
             let state = lcg();
-            ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((state % 7) as i32 - 3)
+            (crate::testing::unit(state) - 0.5) * 10f64.powi((state % 7) as i32 - 3)
         };
         for _ in 0..1000 {
             let a: [Vec3; 4] = std::array::from_fn(|_| [next(), next(), next()]);

@@ -10,8 +10,13 @@ pub(crate) fn lcg(seed: u64) -> impl FnMut() -> u64 {
     }
 }
 
-/// Uniform numbers in `[0, 1)` from the top 53 bits of [`lcg`]'s states.
+/// The number in `[0, 1)` of a state's top 53 bits.
+pub(crate) fn unit(state: u64) -> f64 {
+    (state >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Uniform numbers in `[0, 1)` from [`lcg`]'s states.
 pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
     let mut next = lcg(seed);
-    move || (next() >> 11) as f64 / (1u64 << 53) as f64
+    move || unit(next())
 }
