@@ -59,7 +59,7 @@ mod text;
 
 use std::path::Path;
 
-pub use atomic::write_atomically;
+pub use atomic::{remove_stale_temporaries, write_atomically};
 use cubist_mesh::TriMesh;
 pub use error::{Error, Location, Problem};
 pub use ply::PlyEncoding;
