@@ -54,6 +54,7 @@ mod atomic;
 mod error;
 pub mod obj;
 pub mod ply;
+mod read;
 pub mod stl;
 mod text;
 
@@ -63,6 +64,7 @@ pub use atomic::{remove_stale_temporaries, write_atomically};
 use cubist_mesh::TriMesh;
 pub use error::{Error, Location, Problem};
 pub use ply::PlyEncoding;
+pub use read::read_file;
 pub use stl::StlEncoding;
 
 /// A mesh file format.
@@ -132,22 +134,17 @@ pub struct WriteOptions {
 
 /// Reads a mesh, choosing the format by the extension.
 ///
-/// The whole file is read into memory first: one `read` call is faster than buffered small
-/// reads, and the PLY reader needs the file size to check header counts.
+/// The whole file is read into memory first, through [`read_file`]: one `read` call is faster
+/// than buffered small reads, and the PLY reader needs the file size to check header counts.
 ///
 /// # Errors
 /// [`Error::UnknownFormat`] for an unknown extension (checked before the file is opened);
-/// [`Error::Io`] for a missing path, a directory or a read failure; otherwise the format's
-/// parse errors, named with `path` as given.
+/// [`Error::Io`] for a missing path, a directory, anything else that is not a regular file
+/// (FIFO, device, socket) or a read failure; otherwise the format's parse errors, named with
+/// `path` as given.
 pub fn read_mesh(path: &Path) -> Result<TriMesh, Error> {
     let format = Format::from_path(path)?;
-    let io_error = |source| Error::Io { path: path.to_path_buf(), action: "read", source };
-    // `fs::read` of a directory fails only at the read on some systems and with a less clear
-    // message on others; asking first gives one message everywhere.
-    if std::fs::metadata(path).map_err(io_error)?.is_dir() {
-        return Err(io_error(std::io::Error::from(std::io::ErrorKind::IsADirectory)));
-    }
-    let bytes = std::fs::read(path).map_err(io_error)?;
+    let bytes = read_file(path)?;
     format.read(&bytes, &path.display().to_string())
 }
 
