@@ -18,7 +18,19 @@
 //! lists, in binary; two characters per property in ascii), and `count * size` must fit in what
 //! is left. A header claiming billions of faces therefore fails at once, naming the element and
 //! how many could fit, instead of reserving gigabytes. Buffers are then reserved only for what
-//! the file can hold.
+//! the file can hold: positions for the vertices counted, triangles for as many as the bytes
+//! left can encode (see `faces_to_reserve`).
+//!
+//! # Header caps
+//! ply-rs-bw would parse any header it is given, and work per element grows with the number of
+//! properties. Before it sees anything, one linear pass over the header lines finds
+//! `end_header` and stops at the first of: [`MAX_HEADER_BYTES`] (1 MiB) of header without it,
+//! more than [`MAX_PROPERTIES`] (1024) properties in one element, more than [`MAX_ELEMENTS`]
+//! (1024) elements, or a name declared twice. ply-rs-bw then parses only the lines before that
+//! point, so a malformed earlier line is still named first, and the cap's error names its line
+//! (`scan.ply: line 1028: the vertex element has more than 1024 properties; is this a PLY
+//! file?`). Real headers are a few kilobytes with a few dozen properties; with the caps, a
+//! 40,000-property or 4.5 MB header fails in milliseconds instead of parsing for minutes.
 //!
 //! # Who decodes what
 //! ply-rs-bw parses every header and every ascii payload, through typed [`PropertyAccess`]
@@ -30,6 +42,7 @@
 //! typed path for binary too, and the tests check both agree on every fixture and on every
 //! mutated file of the property test.
 
+use std::collections::{HashMap, HashSet};
 use std::io::{Cursor, ErrorKind, Write};
 
 use cubist_mesh::TriMesh;
@@ -92,13 +105,28 @@ fn read_ply_with(bytes: &[u8], name: &str, decoder: Decoder) -> Result<TriMesh, 
     if is_blank(bytes) {
         return Err(Error::Empty { file: name.to_owned() });
     }
-    let mut reader = Reader::new(Cursor::new(bytes));
-    let header = Parser::<SkipRecord>::new()
-        .read_header(&mut reader)
-        .map_err(|e| invalid(name, e.line().unwrap_or(1), describe(&e)))?;
+    // ply-rs-bw sees at most the header the scan accepted, so its work is bounded by the caps.
+    let scan = HeaderLines::scan(bytes, name);
+    let mut reader = Reader::new(Cursor::new(&bytes[..scan.limit]));
+    let header = match Parser::<SkipRecord>::new().read_header(&mut reader) {
+        Ok(header) => header,
+        Err(e) => {
+            return Err(match scan.stop {
+                // Running out of the bytes it was given means the problem is where the scan
+                // stopped; any other error is on an earlier line.
+                Some(stop) if e.kind() == ErrorKind::UnexpectedEof => stop,
+                _ => invalid(name, e.line().unwrap_or(1), describe(&e)),
+            });
+        }
+    };
+    // The scan stops before any `end_header`, so ply-rs-bw cannot have found one; should the two
+    // ever disagree, the scan's finding still stands.
+    if let Some(stop) = scan.stop {
+        return Err(stop);
+    }
+    let header_lines = scan.lines;
     // The cursor stops right after `end_header\n`, inside `bytes`, so this fits a usize.
     let header_len = usize::try_from(reader.get_ref().position()).unwrap_or(bytes.len());
-    let header_lines = HeaderLines::scan(&bytes[..header_len.min(bytes.len())], name)?;
     let data = bytes.get(header_len..).unwrap_or_default();
 
     let Some(vertex_def) = header.elements.get("vertex") else {
@@ -166,7 +194,7 @@ fn read_ply_with(bytes: &[u8], name: &str, decoder: Decoder) -> Result<TriMesh, 
             "face" | "tristrips" => {
                 let strips = def.name == "tristrips";
                 let parser = Parser::<ListRecord>::new();
-                faces.reserve(def.count);
+                faces.reserve(faces_to_reserve(def, header.encoding, data.len().saturating_sub(payload.pos)));
                 for fi in 0..def.count {
                     let record = payload.read(&parser, def, fi)?;
                     corners.clear();
@@ -304,6 +332,35 @@ fn min_element_bytes(def: &ElementDef, encoding: Encoding) -> u64 {
     }
 }
 
+/// How many triangles to reserve for a face element before reading it: its count, but no more
+/// than the `remaining` bytes can hold as triangles.
+///
+/// [`check_counts`] bounds the count by the smallest element, and a face's smallest is an empty
+/// list (its count field alone, one byte): reserving `count` triangles of 12 bytes would ask for
+/// twelve times the file. A triangle also needs its three indices, so the reservation stays
+/// below the file's size. Strips reserve nothing: an empty strip is valid and yields no
+/// triangle, so their count says nothing about the faces, and growing as they decode costs
+/// only amortised copies.
+fn faces_to_reserve(def: &ElementDef, encoding: Encoding, remaining: usize) -> usize {
+    if def.name == "tristrips" {
+        return 0;
+    }
+    let corner_bytes = match encoding {
+        // Each index is at least one digit and a separator.
+        Encoding::Ascii => 2,
+        Encoding::BinaryBigEndian | Encoding::BinaryLittleEndian => {
+            let item = def.properties.values().find_map(|p| match &p.data_type {
+                PropertyType::List(_, item) if is_index_list(&p.name) => Some(scalar_bytes(item)),
+                _ => None,
+            });
+            item.unwrap_or(1)
+        }
+    };
+    let triangle_bytes = (min_element_bytes(def, encoding) + 3 * corner_bytes).max(1);
+    let fit = u64::try_from(remaining).unwrap_or(u64::MAX) / triangle_bytes;
+    def.count.min(usize::try_from(fit).unwrap_or(usize::MAX))
+}
+
 /// Exact size of an element with only scalar properties (binary), for skipping it in one step.
 fn fixed_element_bytes(def: &ElementDef) -> Option<u64> {
     def.properties
@@ -348,43 +405,112 @@ fn check_counts(
     Ok(())
 }
 
+/// Longest header read, in bytes, `end_header` line included. Real headers, comments and all,
+/// are a few kilobytes (the 62 properties of a Gaussian-splat file take 1.5 KB); past this the
+/// file is not a mesh a scanner wrote, and the cap keeps ply-rs-bw from parsing megabytes of it.
+pub const MAX_HEADER_BYTES: usize = 1 << 20;
+/// Most properties one element may declare. Real vertex elements carry a few dozen (position,
+/// normal, colours, splat coefficients); each property costs work per element read, so a header
+/// declaring tens of thousands is refused before it is parsed.
+pub const MAX_PROPERTIES: usize = 1024;
+/// Most elements a header may declare. Real files have two to five (`vertex`, `face`, `edge`,
+/// `material`); like [`MAX_PROPERTIES`], this bounds the work a header can ask for.
+pub const MAX_ELEMENTS: usize = 1024;
+
+/// What [`HeaderLines::scan`] found before ply-rs-bw parses the header.
+struct HeaderScan {
+    lines: HeaderLines,
+    /// How many bytes ply-rs-bw may parse: through the `end_header` line, or up to the line
+    /// where the scan stopped.
+    limit: usize,
+    /// The problem the scan stopped at (a cap, a duplicate name). ply-rs-bw's own error for an
+    /// earlier line comes first; this one is reported when it parses up to `limit` and finds
+    /// nothing wrong there.
+    stop: Option<Error>,
+}
+
 /// Line numbers of the header's `element` statements, and a check for duplicate names
 /// (ply-rs-bw keeps elements and properties in maps, so a duplicate would silently shift the
 /// binary layout instead of failing).
 struct HeaderLines {
-    elements: Vec<(String, usize)>,
+    /// Element name -> line of its `element` statement. A map for lookups only: nothing
+    /// iterates it, so its order reaches no output.
+    elements: HashMap<String, usize>,
 }
 
 impl HeaderLines {
-    fn scan(header: &[u8], name: &str) -> Result<Self, Error> {
-        let mut elements: Vec<(String, usize)> = Vec::new();
-        let mut properties: Vec<String> = Vec::new();
-        for (line, text) in crate::text::lines(header) {
-            let mut toks = crate::text::tokens(text);
+    /// One pass over the header lines, linear in their length, stopping at `end_header` or at
+    /// the first cap ([`MAX_HEADER_BYTES`], [`MAX_PROPERTIES`], [`MAX_ELEMENTS`]) or duplicate.
+    fn scan(bytes: &[u8], name: &str) -> HeaderScan {
+        let mut lines = HeaderLines { elements: HashMap::new() };
+        let mut element = String::new();
+        let mut properties: HashSet<Vec<u8>> = HashSet::new();
+        let window = &bytes[..bytes.len().min(MAX_HEADER_BYTES + 1)];
+        let mut start = 0;
+        let mut line = 0;
+        let stop = |limit: usize, line: usize, message: String, lines: HeaderLines| HeaderScan {
+            lines,
+            limit,
+            stop: Some(invalid(name, line, message)),
+        };
+        while start < bytes.len() {
+            line += 1;
+            let end = match window[start.min(window.len())..].iter().position(|&b| b == b'\n') {
+                Some(i) => start + i + 1,
+                None => bytes.len(),
+            };
+            if end > MAX_HEADER_BYTES {
+                if line == 1 {
+                    // A first line that long cannot be the magic number; say so, as ply-rs-bw
+                    // would once it had read the whole line.
+                    return stop(0, 1, "expected magic number 'ply'".to_owned(), lines);
+                }
+                let message = format!(
+                    "the header runs past {MAX_HEADER_BYTES} bytes without end_header; is this a PLY file?"
+                );
+                return stop(start, line, message, lines);
+            }
+            let mut toks = crate::text::tokens(&bytes[start..end]);
             match toks.next() {
+                Some(b"end_header") => return HeaderScan { lines, limit: end, stop: None },
                 Some(b"element") => {
-                    let element = String::from_utf8_lossy(toks.next().unwrap_or_default()).into_owned();
-                    if elements.iter().any(|(e, _)| *e == element) {
-                        return Err(invalid(name, line, format!("element {element} is declared twice")));
+                    element = String::from_utf8_lossy(toks.next().unwrap_or_default()).into_owned();
+                    if lines.elements.contains_key(&element) {
+                        return stop(start, line, format!("element {element} is declared twice"), lines);
                     }
-                    elements.push((element, line));
+                    if lines.elements.len() == MAX_ELEMENTS {
+                        let message = format!(
+                            "the header declares more than {MAX_ELEMENTS} elements; is this a PLY file?"
+                        );
+                        return stop(start, line, message, lines);
+                    }
+                    lines.elements.insert(element.clone(), line);
                     properties.clear();
                 }
                 Some(b"property") => {
-                    let prop = String::from_utf8_lossy(toks.last().unwrap_or_default()).into_owned();
-                    if properties.contains(&prop) {
-                        return Err(invalid(name, line, format!("property {prop} is declared twice")));
+                    let prop = toks.last().unwrap_or_default();
+                    if properties.contains(prop) {
+                        let message = format!("property {} is declared twice", String::from_utf8_lossy(prop));
+                        return stop(start, line, message, lines);
                     }
-                    properties.push(prop);
+                    if properties.len() == MAX_PROPERTIES {
+                        let message = format!(
+                            "the {element} element has more than {MAX_PROPERTIES} properties; is this a PLY file?"
+                        );
+                        return stop(start, line, message, lines);
+                    }
+                    properties.insert(prop.to_vec());
                 }
                 _ => {}
             }
+            start = end;
         }
-        Ok(Self { elements })
+        // No end_header: ply-rs-bw reports where the file ends.
+        HeaderScan { lines, limit: bytes.len(), stop: None }
     }
 
     fn element_line(&self, element: &str) -> usize {
-        self.elements.iter().find(|(e, _)| e == element).map_or(1, |&(_, line)| line)
+        self.elements.get(element).copied().unwrap_or(1)
     }
 }
 
@@ -477,7 +603,7 @@ impl<'a> Payload<'a> {
             return Ok(());
         }
         if role == Role::Face || role == Role::Strip {
-            faces.reserve(def.count);
+            faces.reserve(faces_to_reserve(def, self.encoding, self.data.len().saturating_sub(self.pos)));
         }
         if role == Role::Vertex && self.decode_fixed_vertices(def, &layout, positions)? {
             return Ok(());
@@ -1125,6 +1251,82 @@ mod tests {
         assert_eq!(faces, vec![[0, 1, 2], [4, 3, 5], [4, 5, 6]]);
         assert!(decode_strip(&[0, 1, 7], 7, &mut faces).is_err());
         assert!(decode_strip(&[0, 1, -2], 7, &mut faces).is_err());
+    }
+
+    /// An ascii header with `n` extra scalar properties on the vertex element, and one vertex.
+    fn wide_vertex_file(n: usize) -> Vec<u8> {
+        let mut text = String::from("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n");
+        text.push_str("property float y\nproperty float z\n");
+        for k in 0..n {
+            text.push_str(&format!("property uchar extra{k}\n"));
+        }
+        text.push_str("end_header\n1 2 3");
+        text.push_str(&" 0".repeat(n));
+        text.push('\n');
+        text.into_bytes()
+    }
+
+    #[test]
+    fn headers_below_the_caps_parse() {
+        // 1,000 properties, near the cap: parsed in linear time (cap^2 = 10^6 steps at worst).
+        let m = read_ply(&wide_vertex_file(MAX_PROPERTIES - 3), "wide.ply").unwrap();
+        assert_eq!(m.positions(), &[[1.0, 2.0, 3.0]]);
+    }
+
+    #[test]
+    fn headers_past_the_caps_fail_fast() {
+        // 40,000 properties: refused at the first past the cap, before ply-rs-bw sees them.
+        let err = read_ply(&wide_vertex_file(40_000), "scan.ply").unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "scan.ply: line 1028: the vertex element has more than 1024 properties; is this a PLY file?"
+        );
+        // A 4.5 MB header of comments without end_header.
+        let mut text = String::from("ply\nformat ascii 1.0\n");
+        while text.len() < 4_500_000 {
+            text.push_str("comment a scanner would never write this much\n");
+        }
+        let err = read_ply(text.as_bytes(), "scan.ply").unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "scan.ply: line 22797: the header runs past 1048576 bytes without end_header; is this a PLY file?"
+        );
+        // The same 4.5 MB as one line: too long for the magic number it should start with.
+        let err = read_ply(&vec![b'p'; 4_500_000], "scan.ply").unwrap_err().to_string();
+        assert_eq!(err, "scan.ply: line 1: expected magic number 'ply'");
+        // 40,000 elements.
+        let mut text = String::from("ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n");
+        for k in 0..40_000 {
+            text.push_str(&format!("element extra{k} 0\n"));
+        }
+        let err = read_ply(text.as_bytes(), "scan.ply").unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "scan.ply: line 1028: the header declares more than 1024 elements; is this a PLY file?"
+        );
+        // A malformed line before the cap is still named first.
+        let mut text = String::from("ply\nformat ascii 1.0\nelement vertex 1\nproperty floot x\n");
+        text.push_str(&"property float p\n".repeat(2000));
+        let err = read_ply(text.as_bytes(), "scan.ply").unwrap_err().to_string();
+        assert_eq!(err, "scan.ply: line 4: couldn't parse line");
+    }
+
+    #[test]
+    fn face_reservation_is_bounded_by_the_bytes() {
+        use ply_rs_bw::ply::{Addable, PropertyDef};
+        let mut def = ElementDef::new("face".to_owned());
+        def.count = 1_000_000;
+        def.properties.add(PropertyDef::new(
+            "vertex_indices".to_owned(),
+            PropertyType::List(ScalarType::UChar, ScalarType::UInt),
+        ));
+        // A triangle takes a count byte and three 4-byte indices in binary, 8 characters in ascii.
+        assert_eq!(faces_to_reserve(&def, Encoding::BinaryLittleEndian, 1300), 100);
+        assert_eq!(faces_to_reserve(&def, Encoding::Ascii, 800), 100);
+        assert_eq!(faces_to_reserve(&def, Encoding::BinaryBigEndian, usize::MAX), 1_000_000);
+        // Empty strips are valid and yield nothing, so their count reserves nothing.
+        def.name = "tristrips".to_owned();
+        assert_eq!(faces_to_reserve(&def, Encoding::BinaryLittleEndian, 1300), 0);
     }
 
     #[test]
