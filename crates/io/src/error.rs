@@ -55,6 +55,37 @@ pub enum Problem {
         /// Vertices defined before this line.
         n_defined: usize,
     },
+    /// An OBJ face index that names a vertex defined only further down the file: OBJ indices
+    /// count the vertices defined above the face, as relative ones do by definition.
+    #[error("face index {index} refers to a vertex not yet defined ({n_defined} vertices defined so far)")]
+    IndexNotYetDefined {
+        /// The index as written.
+        index: i64,
+        /// Vertices defined before this line.
+        n_defined: usize,
+    },
+    /// Bytes no text file holds, in a text format: the file is binary, or not what its
+    /// extension says.
+    #[error("not text: {what} at column {column}")]
+    NotText {
+        /// `a NUL byte` or `invalid utf-8`.
+        what: &'static str,
+        /// 1-based byte column of the first such byte in its line.
+        column: usize,
+    },
+    /// More OBJ lines than the tolerance start with a word that is no OBJ statement: the file
+    /// is not OBJ, even if it is text. Located at the first such line.
+    #[error(
+        "'{token}' is not an OBJ statement ({unknown} of {lines} statement lines are not OBJ; is this an OBJ file?)"
+    )]
+    UnknownStatements {
+        /// The first line's first word, shortened to 40 characters.
+        token: String,
+        /// Lines whose first word is not an OBJ statement.
+        unknown: usize,
+        /// Lines holding a statement (neither blank nor comment), known or not.
+        lines: usize,
+    },
     /// OBJ indices start at 1; 0 means nothing.
     #[error("face index 0 is invalid (obj indices start at 1)")]
     ZeroIndex,

@@ -3,15 +3,18 @@
 //!
 //! This crate sits at the edge of the pipeline: the `cubist` binary reads a scan with
 //! [`read_mesh`], the algorithm crates work on the [`TriMesh`], and [`write_mesh`] saves the
-//! result. [`write_atomically`] is shared by every crate that writes files (histories, caches).
+//! result. [`read_file`] is the one way every crate reads a file a user names (meshes, configs,
+//! histories, label maps): regular files only, never more than their size. [`write_atomically`]
+//! is shared by every crate that writes files (histories, caches), and
+//! [`remove_stale_temporaries`] cleans up after writers that were killed mid-write.
 //!
 //! # Formats
 //! The format is chosen by the extension, in any case ([`Format::from_path`]):
 //!
 //! | format | reads | writes |
 //! |---|---|---|
-//! | `.obj` | `v` and `f` (triangles, polygons fan-triangulated, `v/vt/vn` corners, negative relative indices); lines, points, materials, groups ignored | `v` with shortest round-trip `f64` text, `f` |
-//! | `.ply` | ascii and binary little/big-endian; `float`/`double` (any scalar) `x y z`; `face` lists `vertex_indices`/`vertex_index` of any integer type; `tristrips` with `-1` restarts; other elements and properties skipped | binary little-endian by default, `double` coordinates, `list uchar uint`; ascii or big-endian on request |
+//! | `.obj` | `v` and `f` (triangles, polygons fan-triangulated, `v/vt/vn` corners, negative relative indices; every index names a vertex defined above it); the other statements of the spec ignored; text only, and more than a few lines that are no OBJ statement refuse the file | `v` with shortest round-trip `f64` text, `f` |
+//! | `.ply` | ascii and binary little/big-endian; `float`/`double` (any scalar) `x y z`; `face` lists `vertex_indices`/`vertex_index` of any integer type; `tristrips` with `-1` restarts; other elements and properties skipped; headers up to 1 MiB, 1024 elements and 1024 properties per element | binary little-endian by default, `double` coordinates, `list uchar uint`; ascii or big-endian on request |
 //! | `.stl` | binary and ascii, as an unwelded triangle soup (weld with `cubist_mesh::clean`) | binary by default, ascii on request (`f32`, STL's only precision) |
 //!
 //! Positions and faces are kept exactly as stored: vertex order and count (unreferenced
@@ -22,16 +25,22 @@
 //! [`std::io::Write`], for tests and for callers that do not deal in files.
 //!
 //! # Errors
-//! Nothing a file contains makes this crate panic or allocate more than the file can hold.
-//! Every malformed file gives an [`Error`] whose message starts with the file name and the place
-//! (a line for text, an element and byte offset for binary data):
+//! Nothing a file contains makes this crate panic or allocate more than the file can hold, and
+//! no path makes it block or read without end: [`read_file`] refuses FIFOs, devices, sockets
+//! and directories. Every malformed file gives an [`Error`] whose message starts with the file
+//! name and the place (a line for text, an element and byte offset for binary data):
 //!
 //! ```text
 //! stanford-bunny.obj: line 12: face index 40000 out of range (file has 35947 vertices)
+//! t.obj: line 3: face index 3 refers to a vertex not yet defined (2 vertices defined so far)
+//! scan.obj: line 1: 'ply' is not an OBJ statement (10 of 10 statement lines are not OBJ; is this an OBJ file?)
+//! scan.obj: line 11: not text: a NUL byte at column 3
+//! scan.ply: line 1028: the vertex element has more than 1024 properties; is this a PLY file?
 //! scan.ply: face 17 (byte 2311): unexpected end of data in face 17 (the header declares 500)
 //! scan.ply: line 4: header declares 4000000000 vertex elements of at least 12 bytes each, but the 1234 bytes of data hold at most 102
 //! part.stl: line 9: expected a number, found '1.0.0'
 //! missing.obj: cannot read: no such file or directory
+//! pipe.obj: cannot read: it is not a regular file (a FIFO)
 //! ```
 //!
 //! ```
@@ -45,8 +54,13 @@
 //! write_mesh(&path, &mesh, &WriteOptions::default())?;
 //! assert_eq!(read_mesh(&path)?, mesh);
 //!
-//! let err = obj::read_obj(b"v 0 0 0\nf 1 2 3\n", "bad.obj").unwrap_err();
+//! let err = obj::read_obj(b"v 0 0 0\nf 1 1 3\n", "bad.obj").unwrap_err();
 //! assert_eq!(err.to_string(), "bad.obj: line 2: face index 3 out of range (file has 1 vertices)");
+//! let err = obj::read_obj(b"v 0 0 0\nf 1 1 2\nv 1 0 0\n", "late.obj").unwrap_err();
+//! assert_eq!(
+//!     err.to_string(),
+//!     "late.obj: line 2: face index 2 refers to a vertex not yet defined (1 vertices defined so far)"
+//! );
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 

@@ -23,6 +23,24 @@ const CASES: &[(&str, &str)] = &[
     ("infinite.obj", "line 3: non-finite coordinate inf"),
     ("nan.obj", "line 2: non-finite coordinate NaN"),
     ("zero-index.obj", "line 2: face index 0 is invalid (obj indices start at 1)"),
+    (
+        "forward-reference.obj",
+        "line 4: face index 4 refers to a vertex not yet defined (3 vertices defined so far)",
+    ),
+    (
+        "binary-ply-renamed.obj",
+        "line 1: 'ply' is not an OBJ statement (10 of 10 statement lines are not OBJ; is this an OBJ file?)",
+    ),
+    ("nul-byte.obj", "line 3: not text: a NUL byte at column 6"),
+    ("latin1-name.obj", "line 2: not text: invalid utf-8 at column 11"),
+    (
+        "text-not-obj.obj",
+        "line 1: 'Cubist' is not an OBJ statement (11 of 11 statement lines are not OBJ; is this an OBJ file?)",
+    ),
+    (
+        "many-unknown-statements.obj",
+        "line 5: 'vc' is not an OBJ statement (11 of 15 statement lines are not OBJ; is this an OBJ file?)",
+    ),
     ("index-out-of-range-ascii.ply", "line 13: face index 3 out of range (file has 3 vertices)"),
     (
         "count-larger-than-data-ascii.ply",
