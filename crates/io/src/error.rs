@@ -190,6 +190,29 @@ pub enum Error {
         /// What.
         problem: Problem,
     },
+    /// A command would write over a file it reads or over another file it writes (see
+    /// [`crate::FilePlan`]).
+    #[error("{}: refusing to write the {role} over the {other_role}{} (the same file)", .path.display(),
+        if .path == .other { String::new() } else { format!(" {}", .other.display()) })]
+    Clobber {
+        /// The file that would be written, as given.
+        path: PathBuf,
+        /// What it would be written as (`report`, `output mesh`).
+        role: String,
+        /// What the same file already is to the command (`input mesh`, `history`).
+        other_role: String,
+        /// That file's path as given.
+        other: PathBuf,
+    },
+    /// The file holds no faces, and the command needs a surface (`cubist info` still reports
+    /// such a file).
+    #[error("{}: the mesh has no faces, so there is nothing to {action}", .path.display())]
+    NoFaces {
+        /// The file, as given.
+        path: PathBuf,
+        /// What the command would do with the faces (`decimate`, `stylize`, `draw`).
+        action: &'static str,
+    },
     /// The buffers were read but the mesh core refused them (more than `u32::MAX` vertices).
     #[error("{file}: {source}")]
     Mesh {

@@ -66,6 +66,7 @@
 
 mod atomic;
 mod error;
+mod guard;
 pub mod obj;
 pub mod ply;
 mod read;
@@ -77,6 +78,7 @@ use std::path::Path;
 pub use atomic::{remove_stale_temporaries, write_atomically};
 use cubist_mesh::TriMesh;
 pub use error::{Error, Location, Problem};
+pub use guard::FilePlan;
 pub use ply::PlyEncoding;
 pub use read::read_file;
 pub use stl::StlEncoding;
@@ -160,6 +162,18 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh, Error> {
     let format = Format::from_path(path)?;
     let bytes = read_file(path)?;
     format.read(&bytes, &path.display().to_string())
+}
+
+/// Checks that `mesh`, read from `path`, has faces: every command but `info` needs a surface,
+/// and an empty result must never be written as if it were one.
+///
+/// # Errors
+/// [`Error::NoFaces`] naming the file and what the caller would have done (`action`).
+pub fn require_faces(mesh: &TriMesh, path: &Path, action: &'static str) -> Result<(), Error> {
+    if mesh.n_faces() == 0 {
+        return Err(Error::NoFaces { path: path.to_path_buf(), action });
+    }
+    Ok(())
 }
 
 /// Writes a mesh atomically (see [`write_atomically`]), choosing the format by the extension.
