@@ -108,10 +108,15 @@ impl Params {
             return Err(Error::NoTarget);
         }
         let bad = |name, value, range| Err(Error::InvalidParameter { name, value, range });
+        // A target of zero faces cannot be meant: the decimator would run until every
+        // collapse is refused and hand back a tetrahedron.
+        if self.target_faces == Some(0) {
+            return bad("target_faces", 0.0, "an integer >= 1");
+        }
         if let Some(r) = self.target_ratio
-            && !(0.0..=1.0).contains(&r)
+            && !(r > 0.0 && r <= 1.0)
         {
-            return bad("target_ratio", r, "[0, 1]");
+            return bad("target_ratio", r, "(0, 1]");
         }
         if let Some(e) = self.max_error_rel
             && !(e > 0.0 && e.is_finite())

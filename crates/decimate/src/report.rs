@@ -61,3 +61,50 @@ pub struct Report {
     /// Coarse vertices the final fit to the input moved (`Params::polish`; 0 when off).
     pub polished_vertices: usize,
 }
+
+impl Report {
+    /// Whether the decimation stopped above the face count it aimed for.
+    pub fn missed_target(&self) -> bool {
+        self.target_faces > 0 && self.faces > self.target_faces
+    }
+
+    /// Whether the input was already at or below the target, so it was kept as it is.
+    pub fn kept_input(&self) -> bool {
+        self.target_faces > 0 && self.input_faces <= self.target_faces
+    }
+
+    /// Why the decimation stopped above its target and what to do, in one sentence; `None`
+    /// when it reached it. The guard that refused most candidates names the cause.
+    pub fn shortfall(&self) -> Option<String> {
+        if !self.missed_target() {
+            return None;
+        }
+        let r = &self.rejected;
+        let mut guards = [
+            (r.link + r.boundary_bridge, "the surface would become non-manifold"),
+            (r.tetrahedron, "a closed part cannot have fewer than 4 faces"),
+            (r.normal_flip, "faces would flip (raise max_normal_turn_deg)"),
+            (r.sliver, "faces would become slivers (lower min_quality)"),
+            (r.error_limit, "the error would exceed max_error_rel (raise it)"),
+        ];
+        guards.sort_by_key(|g| std::cmp::Reverse(g.0));
+        let mut why: Vec<String> =
+            guards.iter().filter(|g| g.0 > 0).take(2).map(|g| format!("{} ({}x)", g.1, g.0)).collect();
+        if self.locked_vertices > 0 {
+            why.push(format!(
+                "{} non-manifold vertices are locked (repair the mesh, or weld it if it is split)",
+                self.locked_vertices
+            ));
+        }
+        if self.collapses == 0 && why.is_empty() {
+            why.push("no edge could be collapsed at all".to_owned());
+        }
+        Some(format!(
+            "decimation stopped at {} faces, above its target of {} ({} collapses): {}",
+            self.faces,
+            self.target_faces,
+            self.collapses,
+            why.join("; ")
+        ))
+    }
+}

@@ -16,9 +16,16 @@ fn torus_keeps_its_genus() {
 #[test]
 fn a_closed_surface_never_collapses_past_a_tetrahedron() {
     let mesh = shapes::icosphere(2);
-    let out = decimate(&mesh, &Params::to_faces(0), &mut |_, _| {}).unwrap();
+    let out = decimate(&mesh, &Params::to_faces(1), &mut |_, _| {}).unwrap();
     assert_eq!(out.report.stop, StopReason::NoValidCollapse);
     assert!(out.coarse.n_faces() >= 4, "{}", out.coarse.n_faces());
+    // The miss is reported with its cause, never silently.
+    assert!(out.report.missed_target());
+    let why = out.report.shortfall().unwrap();
+    assert!(why.contains("above its target of 1") && why.contains("fewer than 4 faces"), "{why}");
+    // A target of zero faces cannot be meant.
+    let zero = decimate(&mesh, &Params::to_faces(0), &mut |_, _| {});
+    assert!(matches!(zero, Err(Error::InvalidParameter { name: "target_faces", .. })), "{zero:?}");
     let t = Topology::new(&out.coarse);
     assert_eq!(t.components[0].genus, Some(0));
     assert_eq!(t.duplicate_faces, 0);

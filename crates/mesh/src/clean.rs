@@ -132,6 +132,60 @@ pub fn clean(mesh: &TriMesh, params: &CleanParams) -> Cleaned {
     Cleaned { mesh, report, vertex_map }
 }
 
+/// Open edges that welding bit-identical positions would close: the mark of a triangle soup
+/// (STL) or of a surface cut along seams (OBJ exports split vertices at texture seams). Such
+/// a mesh decimates badly or not at all (every seam edge is a boundary the decimator keeps),
+/// and stylizes into cracks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Seams {
+    /// Edges with exactly one face, as the mesh is.
+    pub boundary_edges: usize,
+    /// Of those, how many exact welding would close.
+    pub closed_by_welding: usize,
+    /// Vertices that share their position with an earlier vertex.
+    pub coincident_vertices: usize,
+}
+
+impl Seams {
+    /// Finds the seams of `mesh`; `None` when no two vertices share a position (one hash pass,
+    /// the common case of a welded scan).
+    pub fn find(mesh: &TriMesh) -> Option<Seams> {
+        let rep = weld_exact(mesh.positions());
+        let coincident_vertices = rep.iter().enumerate().filter(|&(vi, &r)| r as usize != vi).count();
+        if coincident_vertices == 0 {
+            return None;
+        }
+        let open = |faces: &[[u32; 3]]| {
+            let edges = crate::Edges::from_faces(faces);
+            (0..edges.len()).filter(|&e| edges.n_faces_of(e) == 1).count()
+        };
+        let boundary_edges = open(mesh.faces());
+        let welded: Vec<[u32; 3]> = mesh.faces().iter().map(|f| f.map(|v| rep[v as usize])).collect();
+        let after = open(&welded);
+        Some(Seams {
+            boundary_edges,
+            closed_by_welding: boundary_edges.saturating_sub(after),
+            coincident_vertices,
+        })
+    }
+
+    /// Whether welding is the fix: it would close at least half of the open edges.
+    pub fn should_weld(&self) -> bool {
+        self.boundary_edges > 0 && 2 * self.closed_by_welding >= self.boundary_edges
+    }
+
+    /// The advice, as a predicate for "the input ...": what it looks like, the counts, and
+    /// the fix.
+    pub fn advice(&self) -> String {
+        format!(
+            "looks like a triangle soup or a surface split along seams: {} of its {} open edges \
+             join vertices at identical positions ({} duplicated vertices); weld it \
+             ([clean] weld = \"exact\", or `cubist convert --weld 0`)",
+            self.closed_by_welding, self.boundary_edges, self.coincident_vertices
+        )
+    }
+}
+
 fn weld_exact(positions: &[[f64; 3]]) -> Vec<u32> {
     // Canonical bits: -0.0 and 0.0 are the same point.
     let key = |p: &[f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
@@ -248,5 +302,27 @@ mod tests {
         assert_eq!(c.mesh, shapes::octahedron());
         assert_eq!(c.vertex_map[6], None);
         assert!(clean(&c.mesh, &CleanParams::default()).report.is_noop());
+    }
+}
+
+#[cfg(test)]
+mod seam_tests {
+    use super::*;
+
+    #[test]
+    fn a_soup_is_recognised_and_a_welded_mesh_is_not() {
+        let welded = crate::shapes::pebble(1);
+        assert_eq!(Seams::find(&welded), None);
+        // The same surface as a soup: three vertices of its own per face.
+        let positions: Vec<[f64; 3]> =
+            welded.faces().iter().flat_map(|f| f.map(|v| welded.positions()[v as usize])).collect();
+        let faces: Vec<[u32; 3]> =
+            (0..welded.n_faces() as u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+        let soup = TriMesh::new(positions, faces).unwrap();
+        let s = Seams::find(&soup).unwrap();
+        assert_eq!(s.boundary_edges, 3 * welded.n_faces());
+        assert_eq!(s.closed_by_welding, s.boundary_edges);
+        assert!(s.should_weld());
+        assert!(s.advice().contains("weld"), "{}", s.advice());
     }
 }

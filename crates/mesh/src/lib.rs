@@ -31,7 +31,7 @@ pub mod shapes;
 pub mod topology;
 mod trimesh;
 
-pub use clean::{CleanParams, CleanReport, Cleaned, Weld, clean};
+pub use clean::{CleanParams, CleanReport, Cleaned, Seams, Weld, clean};
 pub use connectivity::{Edges, VertexFaces};
 pub use error::Error;
 pub use laplacian::{CsrMatrix, cotan_laplacian};

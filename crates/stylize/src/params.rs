@@ -32,7 +32,9 @@ pub struct Params {
     /// Cubeness weight `lambda` of \[LJ19\] eq. 1: 0 keeps the shape (pure ARAP), larger values
     /// make it more cubic. Dimensionless in the reference's normalised frame (largest
     /// bounding-box side 1), so the same value means the same on any scale. Range `[0, inf)`,
-    /// useful `0..~1`. Default 0.2, the reference's.
+    /// useful `0..~1` (the paper's figures); above [`LAMBDA_DEGRADES_ABOVE`] the cubeness term
+    /// overwhelms the ARAP energy and the surface creases ([`Params::warnings`]). Default 0.2,
+    /// the reference's.
     pub lambda: f64,
     /// Initial ADMM penalty `rho` of every vertex (\[B11\] section 3.4.1). Range `(0, inf)`.
     /// Default `1e-3`, the reference's; it adapts by residual balancing.
@@ -387,7 +389,27 @@ pub enum Acceleration {
 /// 25 iterations against 24.
 pub const ANDERSON_TIGHTENING: f64 = 10.0;
 
+/// The `lambda` above which [`Params::warnings`] warns: spot stylized at 2 is a clean blocky
+/// cow, at 5 and 10 its flat sides crease and fold (see `docs/stylization.md`).
+pub const LAMBDA_DEGRADES_ABOVE: f64 = 2.0;
+
 impl Params {
+    /// Values that are valid but unwise, one sentence each (empty when there are none): a
+    /// `lambda` above [`LAMBDA_DEGRADES_ABOVE`], globally or in a region.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let lambdas = std::iter::once(self.lambda).chain(self.regions.iter().filter_map(|r| r.lambda));
+        if let Some(l) = lambdas.chain(self.lambda_map.iter().flatten().copied()).reduce(f64::max)
+            && l > LAMBDA_DEGRADES_ABOVE
+        {
+            out.push(format!(
+                "lambda {l} is above {LAMBDA_DEGRADES_ABOVE}, where the cubeness term overwhelms the \
+                 shape and the surface creases and folds; the useful range is 0 to about 1"
+            ));
+        }
+        out
+    }
+
     /// Checks ranges; every violation names the field.
     pub fn validate(&self) -> Result<(), Error> {
         fn check(

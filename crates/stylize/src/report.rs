@@ -68,3 +68,30 @@ pub struct Report {
     /// Seconds by phase.
     pub seconds: Timings,
 }
+
+impl Report {
+    /// What makes this result suspect, one sentence each; empty when nothing does. A run
+    /// that hit `max_iterations` before `reldV` fell below its tolerance is not at its
+    /// minimum, and a vertex whose last local step (ADMM) hit its cap kept its previous
+    /// rotation, so its neighbourhood may be folded. A stop asked for by the observer is the
+    /// caller's choice and is not reported.
+    pub fn warnings(&self, params: &crate::Params) -> Vec<String> {
+        let mut out = Vec::new();
+        if !self.converged && !self.stopped {
+            out.push(format!(
+                "stylization did not converge: it stopped at max_iterations = {} with reldV {:.2e}, \
+                 above reldv_tolerance = {:.1e}; raise max_iterations or use \
+                 acceleration = {{ anderson = {{ m = 5 }} }}",
+                self.iterations, self.reldv, params.reldv_tolerance
+            ));
+        }
+        if self.admm_not_converged > 0 {
+            out.push(format!(
+                "{} of {} vertices' local steps did not converge in the last iteration \
+                 (max_admm_iterations = {}); the result may be folded there",
+                self.admm_not_converged, self.vertices, params.max_admm_iterations
+            ));
+        }
+        out
+    }
+}
