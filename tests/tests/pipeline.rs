@@ -222,13 +222,9 @@ fn bad_configs_are_reported_before_any_work_each_naming_the_field() {
     let err = error_of(&job, &[]);
     assert!(err.contains("input.path: cannot read") && err.contains("nope.ply"), "{err}");
 
-    let job = Job::with_config("[input]\npath = \"scan.ply\"\n[decimate]\ntarget_faces = 5000\n");
-    let err = error_of(&job, &[]);
-    assert!(err.contains("decimate.target_faces: 5000 is above the input's 1280 faces"), "{err}");
-
     // All at once.
     let job = Job::with_config(
-        "[input]\npath = \"scan.ply\"\n[decimate]\ntarget_faces = 5000\nmin_quality = 2.0\n[stylize]\nlambda = -1.0\nmax_iterations = 0\n[upsample]\nregularization = 7.0\n",
+        "[input]\npath = \"scan.ply\"\n[decimate]\ntarget_faces = 0\nmin_quality = 2.0\n[stylize]\nlambda = -1.0\nmax_iterations = 0\n[upsample]\nregularization = 7.0\n",
     );
     let err = error_of(&job, &[]);
     assert!(err.contains("(5 problems)"), "{err}");
@@ -254,20 +250,27 @@ fn bad_configs_are_reported_before_any_work_each_naming_the_field() {
 #[test]
 fn a_failed_write_leaves_the_cache_consistent_and_temporary_files_are_harmless() {
     let job = Job::new();
-    // The output path is a directory: the atomic write fails at the rename and cleans up.
+    // The output path is a directory: refused before any work, leaving nothing behind.
     fs::create_dir_all(job.path("out/scan-cubic.ply")).unwrap();
     let (out, _) = job.run(&[]);
     assert!(!out.status.success());
-    assert!(stderr(&out).contains("scan-cubic.ply"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("scan-cubic.ply: cannot write the output mesh: it is a directory"),
+        "{}",
+        stderr(&out)
+    );
     let leftovers: Vec<_> = fs::read_dir(job.path("out")).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(leftovers.len(), 1, "{leftovers:?}");
+    assert!(!job.path(".cubist-cache/clean").exists(), "no stage ran after the input's count check");
     fs::remove_dir(job.path("out/scan-cubic.ply")).unwrap();
+    job.run_ok(&[]);
 
-    // A temporary file of a killed writer, in the cache and beside the output.
+    // Temporary files of writers that may still be alive (another host's, an earlier build's
+    // unnamed ones), in the cache and beside the output: left alone and never read as valid.
     fs::write(job.path(".cubist-cache/upsample/.tmp-killed"), b"half an entr").unwrap();
     fs::write(job.path("out/.cubist-killed.tmp"), b"half a mesh").unwrap();
     let r = job.run_ok(&[]);
-    assert_eq!(statuses(&r)[4], "hit", "the stages computed before the failed write were cached");
+    assert_eq!(statuses(&r)[4], "hit");
     let a = job.output_bytes();
     let b = Job::new();
     b.run_ok(&[]);
@@ -290,7 +293,7 @@ fn outputs_are_byte_identical_across_thread_counts() {
     let env = Job::new();
     let out = cubist().arg("run").arg(env.config()).env("RAYON_NUM_THREADS", "2").output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(stdout(&out).contains("2 threads"), "{}", stdout(&out));
+    assert!(stderr(&out).contains("2 threads"), "{}", stderr(&out));
     assert_eq!(env.output_bytes(), one.output_bytes());
 }
 
@@ -299,7 +302,8 @@ fn the_table_shows_every_stage_and_quiet_prints_nothing() {
     let job = Job::new();
     let out = cubist().args(["run", &job.config()]).output().unwrap();
     assert!(out.status.success());
-    let text = stdout(&out);
+    assert!(out.stdout.is_empty(), "the table is human text, on standard error");
+    let text = stderr(&out);
     for stage in ["load", "clean", "decimate", "stylize", "upsample", "write"] {
         assert!(text.lines().any(|l| l.starts_with(stage)), "{stage} missing:\n{text}");
     }
@@ -320,12 +324,12 @@ fn cache_commands() {
     assert_eq!(entries.as_array().unwrap().len(), 6);
     let gc = cubist().args(["cache", "gc", "--dir", &dir, "--max-size", "0"]).output().unwrap();
     assert!(gc.status.success(), "{}", stderr(&gc));
-    assert!(stdout(&gc).contains("removed 6 entries"), "{}", stdout(&gc));
+    assert!(stderr(&gc).contains("removed 6 entries"), "{}", stderr(&gc));
     job.run_ok(&[]);
     let gc = cubist().args(["cache", "gc", "--dir", &dir]).output().unwrap();
-    assert!(stdout(&gc).contains("removed 0 entries"), "{}", stdout(&gc));
+    assert!(stderr(&gc).contains("removed 0 entries"), "{}", stderr(&gc));
     let clear = cubist().args(["cache", "clear", "--config", &job.config()]).output().unwrap();
-    assert!(stdout(&clear).contains("removed 6 entries"), "{}", stdout(&clear));
+    assert!(stderr(&clear).contains("removed 6 entries"), "{}", stderr(&clear));
     let r = job.run_ok(&[]);
     assert_eq!(statuses(&r)[0], "miss");
 }

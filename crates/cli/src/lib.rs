@@ -12,6 +12,11 @@ mod progress;
 
 use clap::{Parser, Subcommand};
 
+/// Exit statuses, in every command's `--help`.
+const EXIT_CODES: &str = "Exit status: 0 success, 1 failure (bad input, a refused path, a suspect result with \
+--strict; the message names the file and the line or element), 2 usage error (unknown flag, missing \
+or malformed argument).";
+
 /// Turn 3D scans into cubic sculptures while keeping their detail.
 #[derive(Debug, Parser)]
 #[command(name = "cubist", version, about, long_about = None)]
@@ -47,7 +52,12 @@ enum Command {
 
 /// Parses the process arguments, runs the subcommand, prints errors with their cause chain.
 pub fn main() -> std::process::ExitCode {
-    let cli = Cli::parse();
+    use clap::{CommandFactory, FromArgMatches};
+    let command = Cli::command().after_help(EXIT_CODES).mut_subcommands(|c| c.after_help(EXIT_CODES));
+    let cli = match Cli::from_arg_matches(&command.get_matches()) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     let ctx = progress::Context { quiet: cli.quiet };
     let result = match cli.command {
         Command::Info(args) => commands::info::run(args, &ctx),
@@ -63,8 +73,27 @@ pub fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_text(&e));
             std::process::ExitCode::FAILURE
         }
     }
+}
+
+/// An error with its cause chain, leaving out each cause whose text the message before it
+/// already holds: the crates' errors print their operating-system cause in their own words
+/// ("cannot read: it is a directory") and also hand it on as their source.
+fn error_text(e: &anyhow::Error) -> String {
+    let plain = |s: &str| {
+        let s = s.split(" (os error").next().unwrap_or(s);
+        s.trim_end_matches('.').to_lowercase()
+    };
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !plain(&text).contains(&plain(&c)) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
 }

@@ -82,7 +82,10 @@ impl Report {
         let r = &self.rejected;
         let mut guards = [
             (r.link + r.boundary_bridge, "the surface would become non-manifold"),
-            (r.tetrahedron, "a closed part cannot have fewer than 4 faces"),
+            (
+                r.tetrahedron,
+                "its parts are as small as they go (a closed part cannot have fewer than 4 faces, a lone triangle stays)",
+            ),
             (r.normal_flip, "faces would flip (raise max_normal_turn_deg)"),
             (r.sliver, "faces would become slivers (lower min_quality)"),
             (r.error_limit, "the error would exceed max_error_rel (raise it)"),

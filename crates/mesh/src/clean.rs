@@ -150,6 +150,9 @@ impl Seams {
     /// Finds the seams of `mesh`; `None` when no two vertices share a position (one hash pass,
     /// the common case of a welded scan).
     pub fn find(mesh: &TriMesh) -> Option<Seams> {
+        if !has_coincident_positions(mesh.positions()) {
+            return None;
+        }
         let rep = weld_exact(mesh.positions());
         let coincident_vertices = rep.iter().enumerate().filter(|&(vi, &r)| r as usize != vi).count();
         if coincident_vertices == 0 {
@@ -184,6 +187,20 @@ impl Seams {
             self.closed_by_welding, self.boundary_edges, self.coincident_vertices
         )
     }
+}
+
+/// Whether two vertices share a position: sorted 64-bit fingerprints, about a fifth of the
+/// hash map [`weld_exact`] builds (a scan almost never has any, so this is usually the whole
+/// cost of [`Seams::find`]). A fingerprint collision only sends the caller to the exact check.
+fn has_coincident_positions(positions: &[[f64; 3]]) -> bool {
+    use std::hash::BuildHasher;
+    let hasher = Hasher::default();
+    let mut prints: Vec<u64> = positions
+        .iter()
+        .map(|p| hasher.hash_one(p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() })))
+        .collect();
+    prints.sort_unstable();
+    prints.windows(2).any(|w| w[0] == w[1])
 }
 
 fn weld_exact(positions: &[[f64; 3]]) -> Vec<u32> {

@@ -19,7 +19,8 @@
 //!
 //! Entries are written to a temporary file in the same directory and renamed into place, so a
 //! reader (another run sharing the directory) sees either no entry or a complete one, and a run
-//! killed half-way leaves at most a `.tmp-*` file, which [`Cache::gc`] removes. Two runs writing
+//! killed half-way leaves at most a `.cubist-HOST-PID-*.tmp` file, which the next run (and
+//! [`Cache::gc`]) removes once that process is gone. Two runs writing
 //! the same key write the same bytes (outputs are deterministic), so the last rename winning is
 //! harmless.
 //!
@@ -29,7 +30,6 @@
 //! `max_age`, then the least recently used entries until the total is within `max_bytes`.
 
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
@@ -66,7 +66,8 @@ pub const CACHE_MAGIC: [u8; 8] = *b"CUBCACHE";
 /// Header size in bytes.
 pub const HEADER_BYTES: usize = 104;
 const ENTRY_EXT: &str = "entry";
-const TMP_PREFIX: &str = ".tmp-";
+/// The temporary names of builds before entries were written by `cubist_io::write_atomically`.
+const OLD_TMP_PREFIX: &str = ".tmp-";
 /// Temporary files younger than this may belong to a running writer; gc leaves them alone.
 const TMP_GRACE: Duration = Duration::from_secs(3600);
 
@@ -182,7 +183,8 @@ impl Cache {
         }
     }
 
-    /// Writes an entry atomically (temporary file + rename).
+    /// Writes an entry atomically (temporary file + rename, see [`cubist_io::write_atomically`],
+    /// whose temporaries name their host and process so a later run can tell a dead writer's).
     ///
     /// # Errors
     /// [`crate::Error::Io`] when the directory or file cannot be made.
@@ -190,18 +192,19 @@ impl Cache {
         let path = self.entry_path(slot, key);
         let dir = self.dir.join(slot.name);
         fs::create_dir_all(&dir).map_err(io_err(&dir, "create the cache directory"))?;
-        let mut tmp = tempfile::Builder::new()
-            .prefix(TMP_PREFIX)
-            .tempfile_in(&dir)
-            .map_err(io_err(&dir, "create a temporary file in"))?;
         let header = header(slot, key, payload);
-        tmp.write_all(&header).and_then(|()| tmp.write_all(payload)).map_err(io_err(tmp.path(), "write"))?;
-        tmp.persist(&path).map_err(|e| crate::Error::Io {
-            path: path.clone(),
-            action: "rename into",
-            source: e.error,
+        cubist_io::write_atomically(&path, |w| {
+            w.write_all(&header)?;
+            w.write_all(payload)
         })?;
         Ok(())
+    }
+
+    /// Removes the temporary files that killed writers left in the slot directories (see
+    /// [`cubist_io::remove_stale_temporaries`]); returns how many. Best effort: a directory
+    /// that cannot be listed is skipped.
+    pub fn remove_stale_temporaries(&self) -> usize {
+        known_slots().filter_map(|s| cubist_io::remove_stale_temporaries(&self.dir.join(s.name)).ok()).sum()
     }
 
     /// Removes one entry (after a corrupt read), ignoring a missing file.
@@ -224,6 +227,11 @@ impl Cache {
         };
         for sd in stage_dirs.flatten() {
             let stage = sd.file_name().to_string_lossy().into_owned();
+            // Only real slot directories: a symlinked one may lead anywhere, and `clear` must
+            // never delete files outside the cache.
+            if !sd.file_type().is_ok_and(|t| t.is_dir()) || !known_slots().any(|s| s.name == stage) {
+                continue;
+            }
             let Ok(files) = fs::read_dir(sd.path()) else { continue };
             for f in files.flatten() {
                 let path = f.path();
@@ -238,7 +246,7 @@ impl Cache {
                     .and_then(|m| now.duration_since(m).ok())
                     .map_or(0.0, |d| d.as_secs_f64());
                 let key = name.strip_suffix(&format!(".{ENTRY_EXT}")).unwrap_or(&name).to_owned();
-                let problem = if name.starts_with(TMP_PREFIX) {
+                let problem = if is_temporary(&name) {
                     Some("temporary file of an unfinished write".to_owned())
                 } else {
                     let expect = known_slots().find(|s| s.name == stage).zip(Key::from_hex(&key));
@@ -306,11 +314,14 @@ impl Cache {
     pub fn gc(&self, policy: &GcPolicy) -> Result<Removed, crate::Error> {
         let mut r = Removed::default();
         let mut live = Vec::new();
+        r.other_files += self.remove_stale_temporaries();
         for e in self.list(false)? {
+            // A temporary older than the grace period is stale whoever wrote it (an old-style
+            // name, or a writer on another machine long gone).
             let stale_tmp = e.problem.as_deref() == Some("temporary file of an unfinished write")
                 && e.age_s > TMP_GRACE.as_secs_f64();
             let broken = e.problem.is_some()
-                && !e.path.file_name().is_some_and(|n| n.to_string_lossy().starts_with(TMP_PREFIX))
+                && !e.path.file_name().is_some_and(|n| is_temporary(&n.to_string_lossy()))
                 && e.problem.as_deref() != Some("not a cache entry name");
             if stale_tmp || broken {
                 if fs::remove_file(&e.path).is_ok() {
@@ -349,6 +360,12 @@ impl Cache {
         r.kept_bytes = live.iter().map(|e| e.bytes).sum();
         Ok(r)
     }
+}
+
+/// A temporary file of an unfinished write: `cubist_io::write_atomically`'s, or the `.tmp-`
+/// names of earlier builds.
+fn is_temporary(name: &str) -> bool {
+    (name.starts_with(".cubist-") && name.ends_with(".tmp")) || name.starts_with(OLD_TMP_PREFIX)
 }
 
 /// Sort position of a slot directory name (unknown names last).

@@ -94,8 +94,14 @@ impl Config {
     /// error (with `file:line:column` and the section). Failing overrides are kept in
     /// [`Config::override_problems`].
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| Error::ReadConfig { path: path.to_path_buf(), source })?;
+        let bytes = cubist_io::read_file(path).map_err(|e| match e {
+            cubist_io::Error::Io { source, .. } => Error::ReadConfig { path: path.to_path_buf(), source },
+            other => Error::Mesh(other),
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| Error::ReadConfig {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(std::io::ErrorKind::InvalidData, format!("not UTF-8 text: {e}")),
+        })?;
         Self::from_text(&text, path, overrides)
     }
 
@@ -108,8 +114,7 @@ impl Config {
         let name = path.display().to_string();
         // Deserialising from the text (not from a `Table`) keeps spans, so an unknown key or a
         // wrong type is reported at its line.
-        let spec: Spec =
-            toml::from_str(text).map_err(|e| config_error(vec![parse_problem(&name, text, &e)]))?;
+        let spec: Spec = toml::from_str(text).map_err(|e| config_error(all_problems(&name, text, &e)))?;
         let mut table: toml::Table =
             toml::from_str(text).map_err(|e| config_error(vec![parse_problem(&name, text, &e)]))?;
         let mut problems = Vec::new();
@@ -192,6 +197,28 @@ impl Config {
         self.spec.report.path.as_deref().map(|p| self.resolve(p))
     }
 
+    /// The files a run reads (the config, the input) and writes (the output, the report, the
+    /// preview), for the check that none is written over another.
+    pub fn file_plan(&self) -> cubist_io::FilePlan {
+        cubist_io::FilePlan::new()
+            .reads("config", &self.path)
+            .reads("input mesh", self.input_path())
+            .writes("output mesh", self.output_path())
+            .writes_opt("report", self.report_path())
+            .writes_opt("preview", self.spec.report.preview.as_deref().map(|p| self.resolve(p)))
+    }
+
+    /// The config field that names an output path of [`Config::file_plan`], for messages.
+    pub(crate) fn field_of(&self, path: &Path) -> &'static str {
+        if self.report_path().as_deref() == Some(path) {
+            "report.path"
+        } else if self.spec.report.preview.as_deref().map(|p| self.resolve(p)).as_deref() == Some(path) {
+            "report.preview"
+        } else {
+            "output.path"
+        }
+    }
+
     /// Every problem with the values that can be seen without reading the input, each
     /// naming its field. The input's existence is checked too (a metadata call, not work).
     pub fn problems(&self) -> Vec<Problem> {
@@ -214,6 +241,58 @@ fn apply_pipeline_defaults(spec: &mut Spec, table: &toml::Table) {
     if !given("stylize", "nonnegative_weights") {
         spec.stylize.nonnegative_weights = crate::spec::DEFAULT_NONNEGATIVE_WEIGHTS;
     }
+}
+
+/// Every problem of a config that does not deserialise: `first` (where serde stopped, with its
+/// line), then each other key of the file that fails on its own, so that one run lists them
+/// all. Each key is tried alone in its section (every field but `[input] path` has a default).
+fn all_problems(name: &str, text: &str, first: &toml::de::Error) -> Vec<Problem> {
+    let mut problems = vec![parse_problem(name, text, first)];
+    let Ok(table) = toml::from_str::<toml::Table>(text) else { return problems };
+    let input = table
+        .get("input")
+        .filter(|i| Spec::deserialize(single("input", (*i).clone(), None)).is_ok())
+        .cloned()
+        .unwrap_or_else(|| {
+            let mut t = toml::Table::new();
+            t.insert("path".into(), toml::Value::String("input.ply".into()));
+            toml::Value::Table(t)
+        });
+    for (section, value) in &table {
+        let tried: Vec<(String, toml::Value)> = match value.as_table() {
+            Some(t) if section != "input" => t
+                .iter()
+                .map(|(k, v)| {
+                    let mut one = toml::Table::new();
+                    one.insert(k.clone(), v.clone());
+                    (format!("{section}.{k}"), single(section, toml::Value::Table(one), Some(&input)))
+                })
+                .collect(),
+            _ => vec![(
+                section.clone(),
+                single(section, value.clone(), (section != "input").then_some(&input)),
+            )],
+        };
+        for (at, doc) in tried {
+            if let Err(e) = Spec::deserialize(doc) {
+                let message = e.message().trim().to_owned();
+                if !problems[0].message.starts_with(&message) {
+                    problems.push(Problem { at, message });
+                }
+            }
+        }
+    }
+    problems
+}
+
+/// A one-section document, with a valid `[input]` beside it.
+fn single(section: &str, value: toml::Value, input: Option<&toml::Value>) -> toml::Value {
+    let mut t = toml::Table::new();
+    if let Some(i) = input {
+        t.insert("input".into(), i.clone());
+    }
+    t.insert(section.to_owned(), value);
+    toml::Value::Table(t)
 }
 
 /// A TOML error as `file:line:column: message (in [section])`.

@@ -86,6 +86,14 @@ pub enum Error {
         /// Its error, with the cause chain.
         message: String,
     },
+    /// `[checks] strict` is set and a stage's result is suspect.
+    #[error("{stage} stage: the result is suspect and [checks] strict is set:{}", .warnings.iter().map(|w| format!("\n  {w}")).collect::<String>())]
+    Suspect {
+        /// The stage that warned.
+        stage: Stage,
+        /// Its warnings.
+        warnings: Vec<String>,
+    },
     /// The thread pool could not be built.
     #[error("cannot start {threads} threads: {message}")]
     Threads {

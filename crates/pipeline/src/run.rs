@@ -32,12 +32,17 @@ pub struct RunOptions {
 pub trait Observer {
     /// A stage starts; `computing` is false when it is read from the cache.
     fn stage_started(&mut self, _stage: Stage, _computing: bool) {}
-    /// Progress within a computing stage: `done` of `total` steps.
+    /// Progress within a computing stage: `done` of `total` steps (bytes for the load stage).
     fn progress(&mut self, _stage: Stage, _done: u64, _total: u64) {}
+    /// An outer iteration of the stylize stage ended; it stops once `reldV` is below
+    /// `tolerance`, so that is its measure of progress, not a count.
+    fn iteration(&mut self, _info: &cubist_stylize::IterationInfo, _tolerance: f64) {}
     /// A stage is done.
     fn stage_finished(&mut self, _report: &StageReport) {}
     /// Something worth a warning (also recorded in the report).
     fn warning(&mut self, _message: &str) {}
+    /// Something routine worth a line (a target the input already meets).
+    fn note(&mut self, _message: &str) {}
 }
 
 /// An [`Observer`] that ignores everything.
@@ -80,10 +85,10 @@ pub fn run(config: &Config, options: &RunOptions, observer: &mut dyn Observer) -
     let input = config.input_path();
     let input_ok = !problems.iter().any(|p| p.at == "input.path");
     let input_key = if input_ok {
-        match std::fs::read(&input) {
+        match cubist_io::read_file(&input) {
             Ok(bytes) => Some(input_hash(&bytes)),
             Err(e) => {
-                problems.push(Problem::field("input.path", format!("cannot read {}: {e}", input.display())));
+                problems.push(Problem::field("input.path", e.to_string()));
                 None
             }
         }
@@ -117,6 +122,12 @@ pub fn run(config: &Config, options: &RunOptions, observer: &mut dyn Observer) -
     }
     if !problems.is_empty() {
         return Err(Error::Config { path: config.path.clone(), problems });
+    }
+    // Output folders made and checked writable before any work; temporaries of killed runs
+    // removed from them and from the cache.
+    config.file_plan().prepare()?;
+    if exec.cache_enabled {
+        exec.cache.remove_stale_temporaries();
     }
     let prepare_s = started.stop().wall_s;
 
@@ -229,8 +240,7 @@ impl Exec<'_> {
             match found {
                 Ok((artifact, counts)) => {
                     let m = probe.stop();
-                    self.finish(stage, artifact, counts, CacheStatus::Hit, m);
-                    return Ok(());
+                    return self.finish(stage, artifact, counts, CacheStatus::Hit, m);
                 }
                 Err(Some(reason)) => {
                     self.cache.remove(stage.slot(), &key);
@@ -262,7 +272,16 @@ impl Exec<'_> {
         }
         self.observer.stage_started(stage, true);
         let probe = Probe::start();
-        let artifact = self.compute(stage)?;
+        let mut artifact = self.compute(stage)?;
+        // A stage carries its inputs' warnings too, so a later run that reads only this
+        // stage from the cache still reports them.
+        let inherited: Vec<String> = stage
+            .deps()
+            .iter()
+            .filter_map(|d| self.reports[d.index()].as_ref())
+            .flat_map(|r| stages::warnings(&r.detail))
+            .collect();
+        stages::settle_warnings(&mut artifact, stage, inherited);
         let faces_in =
             stage.deps().first().and_then(|d| self.memo[d.index()].as_ref()).and_then(stages::faces_of);
         let counts = stages::counts(&artifact, faces_in);
@@ -279,8 +298,7 @@ impl Exec<'_> {
             }
         }
         let m = probe.stop();
-        self.finish(stage, artifact, counts, status, m);
-        Ok(())
+        self.finish(stage, artifact, counts, status, m)
     }
 
     fn not_cached(&self, stage: Stage, what: String) -> Error {
@@ -299,7 +317,14 @@ impl Exec<'_> {
     fn compute(&mut self, stage: Stage) -> Result<Artifact, Error> {
         let spec = &self.config.spec;
         match stage {
-            Stage::Load => stages::load(&self.config.input_path()),
+            Stage::Load => {
+                let a = stages::load(&self.config.input_path());
+                if let Ok(Artifact::Loaded(_)) = &a {
+                    let bytes = std::fs::metadata(self.config.input_path()).map_or(0, |m| m.len());
+                    self.observer.progress(Stage::Load, bytes, bytes);
+                }
+                a
+            }
             Stage::Clean => stages::clean(spec, self.dep(Stage::Load)?),
             Stage::Decimate => {
                 let Some(cleaned) = self.memo[Stage::Clean.index()].as_ref() else {
@@ -314,9 +339,14 @@ impl Exec<'_> {
                 let Some(decimated) = self.memo[Stage::Decimate.index()].as_ref() else {
                     return Err(missing(Stage::Decimate));
                 };
+                if spec.checks.missed_target == crate::spec::MissedTarget::Stop
+                    && let Some(message) = stages::far_above_target(decimated)
+                {
+                    return Err(Error::Stage { stage: Stage::Decimate, message });
+                }
                 let observer = &mut *self.observer;
-                stages::stylize(spec, decimated, &mut |done, total| {
-                    observer.progress(Stage::Stylize, done as u64, total as u64)
+                stages::stylize(spec, decimated, &mut |info| {
+                    observer.iteration(info, spec.stylize.reldv_tolerance)
                 })
             }
             Stage::Upsample => {
@@ -358,7 +388,7 @@ impl Exec<'_> {
         counts: Counts,
         cache: CacheStatus,
         m: measure::Measured,
-    ) {
+    ) -> Result<(), Error> {
         let report = StageReport {
             stage,
             key: stage.is_cached().then(|| self.key(stage).hex()),
@@ -370,8 +400,23 @@ impl Exec<'_> {
             detail: stages::detail(&artifact),
         };
         self.observer.stage_finished(&report);
+        // A stage's warnings travel in its cached detail, so a cache hit warns as the
+        // computation did.
+        let warnings = stages::warnings(&report.detail);
+        for w in &warnings {
+            if !self.warnings.contains(w) {
+                self.warn(w.clone());
+            }
+        }
+        if let Some(note) = report.detail.get("note").and_then(serde_json::Value::as_str) {
+            self.observer.note(&format!("{stage} stage: {note}"));
+        }
         self.reports[stage.index()] = Some(report);
         self.memo[stage.index()] = Some(artifact);
+        if self.config.spec.checks.strict && !warnings.is_empty() {
+            return Err(Error::Suspect { stage, warnings });
+        }
+        Ok(())
     }
 }
 

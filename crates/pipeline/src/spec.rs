@@ -42,6 +42,39 @@ pub struct Spec {
     /// The run report.
     #[serde(default)]
     pub report: ReportSpec,
+    /// What a suspect result does to the run: warn, or stop.
+    #[serde(default)]
+    pub checks: ChecksSpec,
+}
+
+/// `[checks]`: what the run does with a suspect result. Neither field changes what a stage
+/// computes, so neither is part of a cache key.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ChecksSpec {
+    /// Fail the run at the first stage that warns (stylization not converged, local steps not
+    /// converged, a missed decimation target, lambda above the useful range). Default `false`:
+    /// warn on standard error and in the report's `warnings`. `cubist run --strict` sets it.
+    pub strict: bool,
+    /// When decimation stops above [`MISSED_TARGET_FACTOR`] times its target (a triangle soup,
+    /// locked non-manifold parts): `"stop"` (default) ends the run before the stylization, the
+    /// expensive stage, with what to do; `"continue"` stylizes the mesh anyway.
+    pub missed_target: MissedTarget,
+}
+
+/// How far above its target a decimation may stop before [`MissedTarget::Stop`] ends the
+/// run: the stylization then costs at least this many times what the config asked for.
+pub const MISSED_TARGET_FACTOR: f64 = 2.0;
+
+/// [`ChecksSpec::missed_target`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissedTarget {
+    /// End the run before the stylization.
+    #[default]
+    Stop,
+    /// Warn and stylize anyway.
+    Continue,
 }
 
 /// The face count decimation aims for when the config sets none of `target_faces`,

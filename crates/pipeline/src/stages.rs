@@ -209,14 +209,74 @@ pub fn detail(a: &Artifact) -> serde_json::Value {
 /// # Errors
 /// The reader's error, naming the file and place.
 pub fn load(path: &Path) -> Result<Artifact, Error> {
-    Ok(Artifact::Loaded(cubist_io::read_mesh(path)?))
+    let mesh = cubist_io::read_mesh(path)?;
+    // Refused here, before anything is cached: no later stage can use a mesh without faces.
+    cubist_io::require_faces(&mesh, path, "stylize")?;
+    Ok(Artifact::Loaded(mesh))
 }
 
-/// The clean stage.
+/// The clean stage. An unwelded input (a soup, or a surface split along seams) gets a warning
+/// with the fix, since the decimator cannot collapse across its open edges.
 pub fn clean(spec: &Spec, loaded: &Artifact) -> Result<Artifact, Error> {
     let Artifact::Loaded(mesh) = loaded else { return Err(wrong(Stage::Clean)) };
     let c = cubist_mesh::clean(mesh, &spec.clean.params());
-    Ok(Artifact::Cleaned { mesh: c.mesh, report: to_json(&c.report) })
+    let mut report = to_json(&c.report);
+    if spec.clean.weld == crate::spec::WeldMode::Off
+        && let Some(seams) = cubist_mesh::Seams::find(&c.mesh).filter(cubist_mesh::Seams::should_weld)
+    {
+        report["warnings"] = serde_json::json!([format!("the input {}", seams.advice())]);
+    }
+    Ok(Artifact::Cleaned { mesh: c.mesh, report })
+}
+
+/// The `warnings` a stage recorded in its detail report.
+pub fn warnings(detail: &serde_json::Value) -> Vec<String> {
+    detail["warnings"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|w| w.as_str().map(str::to_owned)).collect())
+        .unwrap_or_default()
+}
+
+/// Replaces the `warnings` of a computed stage's detail by `inherited` (its inputs') followed
+/// by its own, each named by the stage that raised it, without repeats.
+pub fn settle_warnings(a: &mut Artifact, stage: Stage, inherited: Vec<String>) {
+    let report = match a {
+        Artifact::Cleaned { report, .. }
+        | Artifact::Decimated { report, .. }
+        | Artifact::Stylized { report, .. }
+        | Artifact::Upsampled { report, .. } => report,
+        Artifact::Loaded(_) | Artifact::Written { .. } => return,
+    };
+    let mut all = inherited;
+    for w in warnings(report) {
+        let w = format!("{stage} stage: {w}");
+        if !all.contains(&w) {
+            all.push(w);
+        }
+    }
+    if let Some(map) = report.as_object_mut() {
+        if all.is_empty() {
+            map.remove("warnings");
+        } else {
+            map.insert("warnings".into(), serde_json::json!(all));
+        }
+    }
+}
+
+/// Why the stylization should not run on this decimation: it stopped above
+/// [`crate::spec::MISSED_TARGET_FACTOR`] times its target. `None` when it is close enough.
+pub fn far_above_target(decimated: &Artifact) -> Option<String> {
+    let Artifact::Decimated { report, .. } = decimated else { return None };
+    let faces = report["faces"].as_f64()?;
+    let target = report["target_faces"].as_f64().filter(|&t| t > 0.0)?;
+    (faces > crate::spec::MISSED_TARGET_FACTOR * target).then(|| {
+        format!(
+            "stopped at {faces} faces, more than {}x its target of {target}, so the stylization would cost \
+             that much more than asked; fix the input (see the warning above), or set \
+             [checks] missed_target = \"continue\" (--set checks.missed_target=continue) to stylize it anyway",
+            crate::spec::MISSED_TARGET_FACTOR
+        )
+    })
 }
 
 /// The decimate stage.
@@ -228,26 +288,46 @@ pub fn decimate(
     let Artifact::Cleaned { mesh, .. } = cleaned else { return Err(wrong(Stage::Decimate)) };
     let d = cubist_decimate::decimate(mesh, &decimate_params(spec), progress)
         .map_err(|e| Error::Stage { stage: Stage::Decimate, message: e.to_string() })?;
-    Ok(Artifact::Decimated { coarse: d.coarse, history: d.history, report: to_json(&d.report) })
+    let mut report = to_json(&d.report);
+    if let Some(shortfall) = d.report.shortfall() {
+        let advice = cubist_mesh::Seams::find(mesh).filter(cubist_mesh::Seams::should_weld);
+        let text = match advice {
+            Some(seams) => format!("{shortfall}; the input {}", seams.advice()),
+            None => shortfall,
+        };
+        report["warnings"] = serde_json::json!([text]);
+    }
+    if d.report.kept_input() {
+        report["note"] = serde_json::json!(format!(
+            "the input's {} faces are at or below the target of {}: kept as they are",
+            d.report.input_faces, d.report.target_faces
+        ));
+    }
+    Ok(Artifact::Decimated { coarse: d.coarse, history: d.history, report })
 }
 
 /// The stylize stage, on the coarse mesh.
 pub fn stylize(
     spec: &Spec,
     decimated: &Artifact,
-    progress: &mut dyn FnMut(usize, usize),
+    progress: &mut dyn FnMut(&cubist_stylize::IterationInfo),
 ) -> Result<Artifact, Error> {
     let Artifact::Decimated { coarse, .. } = decimated else { return Err(wrong(Stage::Stylize)) };
     let err = |e: cubist_stylize::Error| Error::Stage { stage: Stage::Stylize, message: e.to_string() };
-    let max = spec.stylize.max_iterations;
     let s = cubist_stylize::Stylizer::new(coarse, &spec.stylize).map_err(err)?;
     let out = s
         .run(None, &mut |info| {
-            progress(info.iteration, max);
+            progress(info);
             std::ops::ControlFlow::Continue(())
         })
         .map_err(err)?;
-    Ok(Artifact::Stylized { positions: out.positions, report: to_json(&out.report) })
+    let mut report = to_json(&out.report);
+    let mut warnings = spec.stylize.warnings();
+    warnings.extend(out.report.warnings(&spec.stylize));
+    if !warnings.is_empty() {
+        report["warnings"] = serde_json::json!(warnings);
+    }
+    Ok(Artifact::Stylized { positions: out.positions, report })
 }
 
 /// The upsample stage, with the optional full-resolution refinement (done by the upsampler).

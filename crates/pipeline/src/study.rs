@@ -273,12 +273,18 @@ impl Study {
     }
 
     /// The overrides of one combination (fixed ones, then the cache, output and swept values).
-    fn overrides(&self, index: usize, combo: &[toml::Value], ext: &str) -> Vec<String> {
+    /// Every file a combination writes goes under its own name in the study's folder, so no
+    /// combination overwrites another's or the base config's.
+    fn overrides(&self, index: usize, combo: &[toml::Value], ext: &str, preview: bool) -> Vec<String> {
         let mut o = self.set.clone();
         o.push(format!("cache.dir={:?}", self.out.join("cache").display().to_string()));
         o.push("cache.enabled=true".into());
         let mesh = self.out.join("meshes").join(format!("combination-{index}.{ext}"));
         o.push(format!("output.path={:?}", mesh.display().to_string()));
+        if preview {
+            let png = self.out.join("previews").join(format!("combination-{index}.png"));
+            o.push(format!("report.preview={:?}", png.display().to_string()));
+        }
         for (s, v) in self.sweeps.iter().zip(combo) {
             o.push(format!("{}={}", s.key, value_text(v)));
         }
@@ -297,10 +303,19 @@ impl Study {
             .output_path()
             .extension()
             .map_or_else(|| "ply".to_owned(), |e| e.to_string_lossy().into_owned());
+        let preview = base.spec.report.preview.is_some();
         let mut configs = Vec::with_capacity(combos.len());
         let mut problems = Vec::new();
+        let plan = cubist_io::FilePlan::new()
+            .reads("study", &self.path)
+            .reads("base config", &self.base)
+            .reads("input mesh", base.input_path())
+            .writes("study table", self.out.join("study.csv"))
+            .writes("study plot", self.out.join("study.svg"))
+            .writes("study report", self.out.join("study.json"));
+        problems.extend(plan.conflicts().into_iter().map(|e| Problem::field("out", e.to_string())));
         for (i, combo) in combos.iter().enumerate() {
-            match Config::load(&self.base, &self.overrides(i, combo, &ext)) {
+            match Config::load(&self.base, &self.overrides(i, combo, &ext, preview)) {
                 Ok(c) => {
                     for p in c.problems() {
                         if !problems.contains(&p) {
@@ -325,7 +340,7 @@ impl Study {
                     cache.clear()?;
                 }
                 for (i, (config, combo)) in configs.iter().zip(&combos).enumerate() {
-                    observer.run_started(pass, r, i, &self.overrides(i, combo, &ext));
+                    observer.run_started(pass, r, i, &self.overrides(i, combo, &ext, preview));
                     let report = run(config, &RunOptions::default(), observer)?;
                     observer.run_finished(&report);
                     let values: Vec<String> = combo.iter().map(value_text).collect();
@@ -359,7 +374,11 @@ impl Study {
                         iterations: None,
                         energy: None,
                     });
-                    warnings.extend(report.warnings);
+                    for w in report.warnings {
+                        if !warnings.contains(&w) {
+                            warnings.push(w);
+                        }
+                    }
                 }
             }
         }

@@ -38,8 +38,24 @@ pub fn static_problems(c: &Config) -> Vec<Problem> {
     if let Err(e) = cubist_io::Format::from_path(&output) {
         p.push(Problem::field("output.path", e.to_string()));
     }
-    if output == input {
-        p.push(Problem::field("output.path", "is the input file; refusing to overwrite the scan"));
+    // No file the run writes may be one it reads or another it writes, by any name.
+    for e in c.file_plan().conflicts() {
+        let field = match &e {
+            cubist_io::Error::Clobber { path, .. } | cubist_io::Error::Io { path, .. } => c.field_of(path),
+            _ => "output.path",
+        };
+        p.push(Problem::field(field, e.to_string()));
+    }
+    if s.cache.dir.as_ref().is_some_and(|d| d.as_os_str().is_empty()) {
+        p.push(Problem::field("cache.dir", "is empty; leave it out for .cubist-cache beside the config"));
+    } else if s.cache.enabled
+        && let Ok(m) = std::fs::metadata(c.cache_dir())
+        && !m.is_dir()
+    {
+        p.push(Problem::field(
+            "cache.dir",
+            format!("{} is a file, not a directory", c.cache_dir().display()),
+        ));
     }
 
     if s.report.preview_view.parse::<cubist_render::View>().is_err() {
@@ -62,10 +78,13 @@ pub fn static_problems(c: &Config) -> Vec<Problem> {
 
     let d = &s.decimate;
     if let Some(r) = d.target_ratio {
-        range(&mut p, "decimate.target_ratio", r, (0.0..=1.0).contains(&r), "[0, 1]");
+        range(&mut p, "decimate.target_ratio", r, r > 0.0 && r <= 1.0, "(0, 1]");
     }
     if let Some(e) = d.max_error_rel {
         range(&mut p, "decimate.max_error_rel", e, e > 0.0 && e.is_finite(), "a finite number > 0");
+    }
+    if d.target_faces == Some(0) {
+        p.push(Problem::field("decimate.target_faces", "0 is out of range (expected >= 1)"));
     }
     let w = d.boundary_weight;
     range(&mut p, "decimate.boundary_weight", w, w >= 0.0 && w.is_finite(), "a finite number >= 0");
@@ -120,16 +139,8 @@ pub fn static_problems(c: &Config) -> Vec<Problem> {
 }
 
 /// Problems that need the input's counts.
-pub fn input_problems(c: &Config, info: &InputInfo) -> Vec<Problem> {
+pub fn input_problems(_c: &Config, info: &InputInfo) -> Vec<Problem> {
     let mut p = Vec::new();
-    if let Some(n) = c.spec.decimate.target_faces
-        && n > info.n_faces
-    {
-        p.push(Problem::field(
-            "decimate.target_faces",
-            format!("{n} is above the input's {} faces", info.n_faces),
-        ));
-    }
     if info.n_faces == 0 {
         p.push(Problem::field("input.path", "the input mesh has no faces"));
     }

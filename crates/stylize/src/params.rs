@@ -390,7 +390,7 @@ pub enum Acceleration {
 pub const ANDERSON_TIGHTENING: f64 = 10.0;
 
 /// The `lambda` above which [`Params::warnings`] warns: spot stylized at 2 is a clean blocky
-/// cow, at 5 and 10 its flat sides crease and fold (see `docs/stylization.md`).
+/// cow, at 5 and 10 its flat sides crease and fold.
 pub const LAMBDA_DEGRADES_ABOVE: f64 = 2.0;
 
 impl Params {

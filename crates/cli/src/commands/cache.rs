@@ -87,12 +87,19 @@ fn parse_size(s: &str) -> Result<u64, String> {
 }
 
 impl Target {
+    /// The cache named; a folder that does not exist is an error (a misspelt `--dir` must
+    /// not look like an empty cache).
     fn cache(&self) -> anyhow::Result<Cache> {
-        Ok(Cache::new(match (&self.dir, &self.config) {
+        let dir = match (&self.dir, &self.config) {
             (Some(d), _) => d.clone(),
             (None, Some(c)) => Config::load(c, &[])?.cache_dir(),
             (None, None) => PathBuf::from(".cubist-cache"),
-        }))
+        };
+        match std::fs::metadata(&dir) {
+            Ok(m) if m.is_dir() => Ok(Cache::new(dir)),
+            Ok(_) => anyhow::bail!("{}: not a cache: it is a file, not a directory", dir.display()),
+            Err(_) => anyhow::bail!("{}: no cache there (no such directory)", dir.display()),
+        }
     }
 }
 
@@ -142,7 +149,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             let cache = target.cache()?;
             let r = cache.clear()?;
             if !ctx.quiet {
-                println!(
+                eprintln!(
                     "removed {} entries and {} other files ({}) from {}",
                     r.entries,
                     r.other_files,
@@ -160,7 +167,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             };
             let r = cache.gc(&policy)?;
             if !ctx.quiet {
-                println!(
+                eprintln!(
                     "removed {} entries and {} other files ({}); kept {} entries ({})",
                     r.entries,
                     r.other_files,

@@ -25,6 +25,9 @@ pub struct Args {
     /// Write PLY and STL as text instead of binary.
     #[arg(long)]
     pub ascii: bool,
+    /// Write a mesh without faces (a point set) instead of refusing it.
+    #[arg(long)]
+    pub keep_points: bool,
 }
 
 /// Runs `cubist convert`.
@@ -37,9 +40,16 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         Some(0.0) => Weld::Exact,
         Some(t) => Weld::Relative(t),
     };
-    // Fail on a bad output extension before reading a large input.
+    // Fail on a bad output extension or path before reading a large input.
     cubist_io::Format::from_path(&args.output)?;
+    cubist_io::FilePlan::new()
+        .reads("input mesh", &args.input)
+        .writes("output mesh", &args.output)
+        .prepare()?;
     let mut mesh = cubist_io::read_mesh(&args.input)?;
+    if !args.keep_points {
+        cubist_io::require_faces(&mesh, &args.input, "convert (pass --keep-points to write its vertices)")?;
+    }
     if args.clean || args.weld.is_some() {
         let cleaned = clean(&mesh, &CleanParams { weld });
         if !ctx.quiet {

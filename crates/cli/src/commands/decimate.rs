@@ -48,15 +48,20 @@ pub struct Args {
     /// Write the decimation report as JSON.
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
+    /// Fail, writing nothing, when the result is suspect (the target missed).
+    #[arg(long)]
+    pub strict: bool,
 }
 
 /// Runs `cubist decimate`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     cubist_io::Format::from_path(&args.output)?;
-    let mut mesh = cubist_io::read_mesh(&args.input)?;
-    if !args.no_clean {
-        mesh = super::clean_for_stage(&mesh, &args.input, "the full resolution", ctx);
-    }
+    cubist_io::FilePlan::new()
+        .reads("input mesh", &args.input)
+        .writes("output mesh", &args.output)
+        .writes_opt("history", args.history.as_ref())
+        .writes_opt("report", args.report.as_ref())
+        .prepare()?;
     let params = cubist_decimate::Params {
         target_faces: args.faces,
         target_ratio: args.ratio,
@@ -66,15 +71,39 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         exact_greedy: args.exact_greedy,
         ..cubist_decimate::Params::default()
     };
-    let bar = ctx.bar(0, "decimate");
+    params.validate().context("invalid decimation target")?;
+    let mut mesh = super::read_surface(&args.input, "decimate")?;
+    if !args.no_clean {
+        mesh = super::clean_for_stage(&mesh, &args.input, "the full resolution", ctx);
+    }
+    let mut bar = ctx.bar("decimate");
     let started = std::time::Instant::now();
     let mut out = cubist_decimate::decimate(&mesh, &params, &mut |done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
+        bar.set(done as u64, Some(total as u64), String::new);
     })
     .with_context(|| format!("decimating {}", args.input.display()))?;
-    bar.finish_and_clear();
+    bar.finish();
     let seconds = started.elapsed().as_secs_f64();
+    let r = &out.report;
+    let mut warnings = Vec::new();
+    if let Some(shortfall) = r.shortfall() {
+        warnings.push(match cubist_mesh::Seams::find(&mesh).filter(cubist_mesh::Seams::should_weld) {
+            Some(seams) => format!("{}: {shortfall}; the input {}", args.input.display(), seams.advice()),
+            None => format!("{}: {shortfall}", args.input.display()),
+        });
+    }
+    for w in &warnings {
+        ctx.warn(w);
+    }
+    super::fail_if_strict(args.strict, &warnings)?;
+    if r.kept_input() {
+        ctx.note(&format!(
+            "{} has {} faces, at or below the target of {}: kept as it is",
+            args.input.display(),
+            r.input_faces,
+            r.target_faces
+        ));
+    }
     // With the coarse rest positions the history file alone, plus any deformed copy of the
     // coarse mesh, is enough for `cubist upsample`.
     out.history.set_coarse_positions(out.coarse.positions()).context("recording the coarse positions")?;
@@ -83,10 +112,11 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         cubist_io::write_atomically(h, |w| out.history.write_to(w).map_err(std::io::Error::other))
             .with_context(|| format!("writing the history {}", h.display()))?;
     }
-    if let Some(r) = &args.report {
+    if let Some(path) = &args.report {
         let mut doc = serde_json::to_value(&out.report).context("serialising the report")?;
         doc["seconds"] = serde_json::json!(seconds);
-        super::write_report(r, &doc)?;
+        doc["warnings"] = serde_json::json!(warnings);
+        super::write_report(path, &doc)?;
     }
     if !ctx.quiet {
         let r = &out.report;

@@ -42,6 +42,8 @@ struct Info {
     /// Total genus, when every component is an oriented manifold.
     genus: Option<i64>,
     per_component: Vec<cubist_mesh::topology::ComponentTopology>,
+    /// Open edges that exact welding would close (null when no two vertices share a position).
+    seams: Option<cubist_mesh::Seams>,
 }
 
 #[derive(Debug, Serialize)]
@@ -74,6 +76,7 @@ pub fn run(args: Args, _ctx: &Context) -> anyhow::Result<()> {
         duplicate_faces: topo.duplicate_faces,
         genus,
         per_component: topo.components,
+        seams: cubist_mesh::Seams::find(&mesh),
     };
     if args.json {
         let text = serde_json::to_string_pretty(&info).context("serialising the report")?;
@@ -104,6 +107,9 @@ fn print_table(i: &Info) {
     match i.genus {
         Some(g) => println!("  genus                  {g}"),
         None => println!("  genus                  undefined (non-manifold or inconsistently oriented)"),
+    }
+    if let Some(s) = i.seams.filter(cubist_mesh::Seams::should_weld) {
+        println!("  hint: it {}", s.advice());
     }
     if i.per_component.len() > 1 {
         println!("  per component (V, E, F, boundary loops, Euler characteristic, genus):");

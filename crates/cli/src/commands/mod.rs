@@ -33,6 +33,28 @@ pub(crate) fn clean_for_stage(
     cleaned.mesh
 }
 
+/// Reads a mesh that a command needs faces of, to `action` them.
+pub(crate) fn read_surface(
+    path: &std::path::Path,
+    action: &'static str,
+) -> anyhow::Result<cubist_mesh::TriMesh> {
+    let mesh = cubist_io::read_mesh(path)?;
+    cubist_io::require_faces(&mesh, path, action)?;
+    Ok(mesh)
+}
+
+/// Fails when `--strict` was given and the run produced warnings (already printed).
+pub(crate) fn fail_if_strict(strict: bool, warnings: &[String]) -> anyhow::Result<()> {
+    if strict && !warnings.is_empty() {
+        anyhow::bail!(
+            "--strict: the result is suspect ({} warning{}), so nothing was written",
+            warnings.len(),
+            if warnings.len() == 1 { "" } else { "s" }
+        );
+    }
+    Ok(())
+}
+
 /// Writes a JSON report atomically (the `--report FILE` of every subcommand).
 pub(crate) fn write_report<T: serde::Serialize>(path: &std::path::Path, report: &T) -> anyhow::Result<()> {
     use anyhow::Context as _;

@@ -13,7 +13,7 @@ use crate::progress::Context;
 pub struct Args {
     /// The mesh to draw (OBJ, PLY or STL).
     pub mesh: PathBuf,
-    /// The PNG to write (replaced atomically).
+    /// The PNG to write (replaced atomically; missing folders are created).
     pub out: PathBuf,
     /// Camera direction, +Y up: front (from +Z), back, left (from -X), right (from +X), top, bottom,
     /// or iso (from the +X+Y+Z diagonal).
@@ -48,7 +48,11 @@ fn parse_size(s: &str) -> Result<Size, String> {
 
 /// Runs `cubist render`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
-    let mesh = cubist_io::read_mesh(&args.mesh)?;
+    if !args.out.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+        anyhow::bail!("{}: render writes PNG images only; name the output .png", args.out.display());
+    }
+    cubist_io::FilePlan::new().reads("mesh", &args.mesh).writes("image", &args.out).prepare()?;
+    let mesh = super::read_surface(&args.mesh, "draw")?;
     let params = RenderParams {
         width: args.size.width,
         height: args.size.height,

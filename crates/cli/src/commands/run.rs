@@ -4,10 +4,8 @@
 
 use std::path::PathBuf;
 
+use crate::progress::{Bar, Context};
 use cubist_pipeline::{Config, Observer, RunOptions, RunReport, Stage, StageReport};
-use indicatif::ProgressBar;
-
-use crate::progress::Context;
 
 /// Arguments of `cubist run`.
 #[derive(Debug, clap::Args)]
@@ -33,45 +31,70 @@ pub struct Args {
     /// Worker threads (default: all cores, or RAYON_NUM_THREADS).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
+    /// Fail at the first stage whose result is suspect (sets `[checks] strict`).
+    #[arg(long)]
+    pub strict: bool,
     /// More detail: cache keys and per-stage lines as they finish.
     #[arg(short, long, action = clap::ArgAction::Count)]
     pub verbose: u8,
 }
 
-/// Draws one progress bar per stage and prints warnings above it.
+/// Draws one progress bar per stage and prints warnings above it; off a terminal it prints a
+/// line per stage as it ends instead, so that a long run in a log is not silent.
 pub struct Bars<'a> {
     ctx: &'a Context,
     verbose: u8,
-    bar: Option<ProgressBar>,
+    stage_lines: bool,
+    bar: Option<Bar>,
 }
 
 impl<'a> Bars<'a> {
-    /// Bars drawn according to `ctx`.
-    pub fn new(ctx: &'a Context, verbose: u8) -> Self {
-        Self { ctx, verbose, bar: None }
+    /// Bars drawn according to `ctx`; `stage_lines`: print a line per finished stage off a
+    /// terminal (a study, which runs many pipelines, prints a line per run instead).
+    pub fn new(ctx: &'a Context, verbose: u8, stage_lines: bool) -> Self {
+        Self { ctx, verbose, stage_lines, bar: None }
+    }
+
+    fn print(&self, line: &str) {
+        match &self.bar {
+            Some(b) => b.suspend(|| eprintln!("{line}")),
+            None => eprintln!("{line}"),
+        }
     }
 }
 
 impl Observer for Bars<'_> {
-    fn stage_started(&mut self, stage: Stage, computing: bool) {
-        let bar = self.ctx.bar(0, stage.name());
-        bar.set_message(if computing { "computing" } else { "reading the cache" });
-        self.bar = Some(bar);
+    fn stage_started(&mut self, stage: Stage, _computing: bool) {
+        self.bar = Some(self.ctx.bar(stage.name()));
     }
 
-    fn progress(&mut self, _stage: Stage, done: u64, total: u64) {
-        if let Some(b) = &self.bar {
-            b.set_length(total.max(done));
-            b.set_position(done);
+    fn progress(&mut self, stage: Stage, done: u64, total: u64) {
+        if let Some(b) = &mut self.bar {
+            if stage == Stage::Load {
+                b.set(done, None, || format!("{:.1} MiB read", done as f64 / (1024.0 * 1024.0)));
+            } else {
+                b.set(done, Some(total), String::new);
+            }
+        }
+    }
+
+    fn iteration(&mut self, info: &cubist_stylize::IterationInfo, tolerance: f64) {
+        if let Some(b) = &mut self.bar {
+            b.set(info.iteration as u64, None, || {
+                format!(
+                    "iteration {}, reldV {:.2e} (stops below {tolerance:.1e})",
+                    info.iteration, info.reldv
+                )
+            });
         }
     }
 
     fn stage_finished(&mut self, report: &StageReport) {
         if let Some(b) = self.bar.take() {
-            b.finish_and_clear();
+            b.finish();
         }
-        if self.verbose > 0 && !self.ctx.quiet {
-            let key = report.key.as_deref().map_or("", |k| &k[..16]);
+        if !self.ctx.quiet && (self.verbose > 0 || (self.stage_lines && !self.ctx.show_progress())) {
+            let key = if self.verbose > 0 { report.key.as_deref().map_or("", |k| &k[..16]) } else { "" };
             eprintln!(
                 "  {:<9} {:<9} {:>9}  {key}",
                 report.stage.name(),
@@ -82,9 +105,12 @@ impl Observer for Bars<'_> {
     }
 
     fn warning(&mut self, message: &str) {
-        match &self.bar {
-            Some(b) => b.suspend(|| eprintln!("warning: {message}")),
-            None => eprintln!("warning: {message}"),
+        self.print(&format!("warning: {message}"));
+    }
+
+    fn note(&mut self, message: &str) {
+        if !self.ctx.quiet {
+            self.print(&format!("note: {message}"));
         }
     }
 }
@@ -151,16 +177,21 @@ pub fn table(r: &RunReport, verbose: u8) -> String {
 
 /// Runs `cubist run`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
-    let config = Config::load(&args.config, &args.set)?;
+    let mut config = Config::load(&args.config, &args.set)?;
+    if let Some(r) = &args.report {
+        // The flag's path is relative to the working directory, the config's to the config.
+        config.spec.report.path = Some(std::path::absolute(r)?);
+    }
+    config.spec.checks.strict |= args.strict;
     let options = RunOptions { from: args.from, until: args.until, force: args.force };
-    let mut bars = Bars::new(ctx, args.verbose);
+    let mut bars = Bars::new(ctx, args.verbose, true);
     let report =
         cubist_pipeline::with_threads(args.threads, || cubist_pipeline::run(&config, &options, &mut bars))??;
-    if let Some(path) = args.report.or_else(|| config.report_path()) {
+    if let Some(path) = config.report_path() {
         super::write_report(&path, &report)?;
     }
     if !ctx.quiet {
-        print!("{}", table(&report, args.verbose));
+        eprint!("{}", table(&report, args.verbose));
     }
     Ok(())
 }

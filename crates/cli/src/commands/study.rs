@@ -36,11 +36,17 @@ impl Observer for Runs<'_> {
     fn progress(&mut self, stage: Stage, done: u64, total: u64) {
         self.bars.progress(stage, done, total);
     }
+    fn iteration(&mut self, info: &cubist_stylize::IterationInfo, tolerance: f64) {
+        self.bars.iteration(info, tolerance);
+    }
     fn stage_finished(&mut self, report: &StageReport) {
         self.bars.stage_finished(report);
     }
     fn warning(&mut self, message: &str) {
         self.bars.warning(message);
+    }
+    fn note(&mut self, message: &str) {
+        self.bars.note(message);
     }
 }
 
@@ -63,21 +69,21 @@ impl StudyObserver for Runs<'_> {
 /// Runs `cubist study`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let study = Study::load(&args.study)?;
-    let mut obs = Runs { bars: Bars::new(ctx, 0), ctx, verbose: args.verbose, label: String::new() };
+    let mut obs = Runs { bars: Bars::new(ctx, 0, false), ctx, verbose: args.verbose, label: String::new() };
     let report = cubist_pipeline::with_threads(args.threads, || study.run(&mut obs))??;
     if !ctx.quiet {
         let keys: Vec<&str> = report.sweeps.iter().map(|s| s.key.as_str()).collect();
-        println!("{:<40} {:>12} {:>12}", keys.join(" x "), "cold total", "warm total");
+        eprintln!("{:<40} {:>12} {:>12}", keys.join(" x "), "cold total", "warm total");
         for s in report.summary.iter().filter(|s| s.stage == "total") {
             let f = |m: Option<f64>| m.map_or_else(|| "-".to_owned(), seconds);
-            println!("{:<40} {:>12} {:>12}", s.values.join(", "), f(s.cold_median_s), f(s.warm_median_s));
-        }
-        for w in &report.warnings {
-            eprintln!("warning: {w}");
+            eprintln!("{:<40} {:>12} {:>12}", s.values.join(", "), f(s.cold_median_s), f(s.warm_median_s));
         }
         for f in &report.files {
-            println!("wrote {}", f.display());
+            eprintln!("wrote {}", f.display());
         }
+    }
+    for w in &report.warnings {
+        ctx.warn(w);
     }
     Ok(())
 }

@@ -15,8 +15,9 @@ pub struct Args {
     pub input: PathBuf,
     /// The stylized mesh to write (same vertex order and faces as the cleaned input).
     pub output: PathBuf,
-    /// Cubeness weight; overrides the config file's value.
-    #[arg(long)]
+    /// Cubeness weight, a finite number >= 0 (useful 0 to about 1); overrides the config
+    /// file's value.
+    #[arg(long, value_parser = parse_lambda_arg, allow_negative_numbers = true)]
     pub lambda: Option<f64>,
     /// A TOML file whose `[stylize]` table (or, without one, the whole file) holds the
     /// stylization parameters: lambda, axis_weights, orientation, regions, handles, ...
@@ -33,14 +34,29 @@ pub struct Args {
     /// obtuse triangles otherwise make the ARAP energy unbounded below (spikes).
     #[arg(long)]
     pub nonnegative_weights: bool,
-    /// Write the run's report (iterations, energies, timings) as JSON.
+    /// Write the run's report (iterations, energies, timings, warnings) as JSON.
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
+    /// Fail, writing nothing, when the result is suspect (not converged, local steps
+    /// unconverged, lambda above the useful range).
+    #[arg(long)]
+    pub strict: bool,
+}
+
+/// Reads a text file the user gave (only regular files, see [`cubist_io::read_file`]).
+fn read_text(path: &Path) -> anyhow::Result<String> {
+    String::from_utf8(cubist_io::read_file(path)?).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: not text (invalid UTF-8 at byte {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        )
+    })
 }
 
 /// Reads stylization parameters from a TOML config.
 fn read_params(path: &Path) -> anyhow::Result<cubist_stylize::Params> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let text = read_text(path)?;
     let doc: toml::Table = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let table = match doc.get("stylize") {
         Some(toml::Value::Table(t)) => t.clone(),
@@ -57,7 +73,7 @@ fn read_per_vertex<T>(
     n_vertices: usize,
     parse: impl Fn(&str) -> Result<T, String>,
 ) -> anyhow::Result<Vec<T>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let text = read_text(path)?;
     let mut values = Vec::with_capacity(n_vertices);
     for (i, line) in text.lines().enumerate() {
         let line = line.split('#').next().unwrap_or("").trim();
@@ -86,9 +102,22 @@ fn parse_label(line: &str) -> Result<u32, String> {
     line.parse::<u32>().map_err(|_| format!("expected a non-negative integer label, found '{line}'"))
 }
 
+/// `--lambda`: a finite number >= 0 (anything else cannot be meant).
+fn parse_lambda_arg(s: &str) -> Result<f64, String> {
+    parse_lambda(s.trim())
+}
+
 /// Runs `cubist stylize`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     cubist_io::Format::from_path(&args.output)?;
+    let mut plan = cubist_io::FilePlan::new().reads("input mesh", &args.input);
+    for (role, path) in [("config", &args.config), ("lambda map", &args.lambda_map), ("labels", &args.labels)]
+    {
+        if let Some(p) = path {
+            plan = plan.reads(role, p);
+        }
+    }
+    plan.writes("output mesh", &args.output).writes_opt("report", args.report.as_ref()).prepare()?;
     let mut params = match &args.config {
         Some(p) => read_params(p)?,
         None => cubist_stylize::Params::default(),
@@ -97,7 +126,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         params.lambda = l;
     }
     params.nonnegative_weights |= args.nonnegative_weights;
-    let input = cubist_io::read_mesh(&args.input)?;
+    let input = super::read_surface(&args.input, "stylize")?;
     let mesh = super::clean_for_stage(&input, &args.input, "the output", ctx);
     if let Some(p) = &args.lambda_map {
         params.lambda_map = Some(read_per_vertex(p, mesh.n_vertices(), parse_lambda)?);
@@ -107,19 +136,35 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     }
     let stylizer = cubist_stylize::Stylizer::new(&mesh, &params)
         .with_context(|| format!("preparing to stylize {}", args.input.display()))?;
-    let bar = ctx.bar(params.max_iterations as u64, "stylize");
+    let mut warnings = params.warnings();
+    for w in &warnings {
+        ctx.warn(w);
+    }
+    let mut bar = ctx.bar("stylize");
+    let tolerance = params.reldv_tolerance;
     let out = stylizer
         .run(None, &mut |info| {
-            bar.set_position(info.iteration as u64);
-            bar.set_message(format!("reldV {:.2e}", info.reldv));
+            bar.set(info.iteration as u64, None, || {
+                format!(
+                    "iteration {}, reldV {:.2e} (stops below {tolerance:.1e}), energy {:.5}",
+                    info.iteration, info.reldv, info.energy
+                )
+            });
             ControlFlow::Continue(())
         })
         .with_context(|| format!("stylizing {}", args.input.display()))?;
-    bar.finish_and_clear();
+    bar.finish();
+    for w in out.report.warnings(&params) {
+        ctx.warn(&format!("{}: {w}", args.input.display()));
+        warnings.push(w);
+    }
+    super::fail_if_strict(args.strict, &warnings)?;
     let result = mesh.with_positions(out.positions).context("the stylized positions")?;
     cubist_io::write_mesh(&args.output, &result, &cubist_io::WriteOptions::default())?;
     if let Some(r) = &args.report {
-        super::write_report(r, &out.report)?;
+        let mut doc = serde_json::to_value(&out.report).context("serialising the report")?;
+        doc["warnings"] = serde_json::json!(warnings);
+        super::write_report(r, &doc)?;
     }
     if !ctx.quiet {
         let r = &out.report;

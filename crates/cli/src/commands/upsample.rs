@@ -38,12 +38,18 @@ pub struct Args {
 /// Runs `cubist upsample`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     cubist_io::Format::from_path(&args.output)?;
-    let bytes =
-        std::fs::read(&args.history).with_context(|| format!("{}: cannot read", args.history.display()))?;
+    let mut plan = cubist_io::FilePlan::new()
+        .reads("history", &args.history)
+        .reads("deformed coarse mesh", &args.coarse_deformed);
+    if let Some(p) = &args.coarse_rest {
+        plan = plan.reads("coarse rest mesh", p);
+    }
+    plan.writes("output mesh", &args.output).prepare()?;
+    let bytes = cubist_io::read_file(&args.history)?;
     let history = History::from_bytes(&bytes).with_context(|| format!("{}", args.history.display()))?;
-    let deformed = cubist_io::read_mesh(&args.coarse_deformed)?;
+    let deformed = super::read_surface(&args.coarse_deformed, "upsample")?;
     let rest = match (&args.coarse_rest, history.coarse_positions()) {
-        (Some(p), _) => cubist_io::read_mesh(p)?,
+        (Some(p), _) => super::read_surface(p, "upsample")?,
         (None, Some(positions)) => {
             if positions.len() != deformed.n_vertices() {
                 anyhow::bail!(
@@ -67,17 +73,16 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         refine_stylize: cubist_stylize::Params { lambda: args.lambda, ..cubist_stylize::Params::default() },
         ..cubist_upsample::Params::default()
     };
-    let bar = ctx.bar(history.len() as u64, "upsample");
+    let mut bar = ctx.bar("upsample");
     let started = std::time::Instant::now();
     let out =
         cubist_upsample::upsample(&history, &rest, deformed.positions(), &params, &mut |done, total| {
-            bar.set_length(total as u64);
-            bar.set_position(done as u64);
+            bar.set(done as u64, Some(total as u64), String::new);
         })
         .with_context(|| {
             format!("upsampling {} with {}", args.coarse_deformed.display(), args.history.display())
         })?;
-    bar.finish_and_clear();
+    bar.finish();
     let seconds = started.elapsed().as_secs_f64();
     let n_splits = out.report.n_splits;
     let mesh = out.into_mesh().context("the upsampled positions")?;
