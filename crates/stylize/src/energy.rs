@@ -8,8 +8,8 @@
 //! controls `penalty(split(R n)) = |R n|_1`).
 //!
 //! The ARAP part is evaluated in closed form from quantities the iteration already has (see
-//! the `stencil` module): `E_arap = 3/2 (A + U^T L U) - 3 U . b(R)`, an O(nnz) pass instead of
-//! re-forming every vertex's spokes and rims; right after a global step
+//! the `stencil` module): `E_arap = 3/2 (A + U^T L' U) - sum_i tr(R_i S_i(U))`, an O(nnz) pass
+//! instead of re-forming every vertex's spokes and rims; right after a consistent global step
 //! [`arap_energy_solved`] uses `L' U = b` to make it O(n). [`arap_energy_direct`] is the literal sum, kept
 //! as the test oracle.
 
@@ -18,28 +18,42 @@ use cubist_mesh::{TriMesh, cotan_laplacian};
 use crate::rotation::{self, Mat3};
 use crate::stencil::Stencil;
 
-/// `E_arap(U, R) = 3/2 (A + U^T L U) - 3 U . b` for positions `u` and `b = b(R)` (all
-/// vertices).
-pub fn arap_energy(stencil: &Stencil, u: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    let mut ulu = 0.0;
-    let mut ub = 0.0;
-    for (i, (ui, bi)) in u.iter().zip(b).enumerate() {
-        let mut lu = [0.0; 3];
-        for e in stencil.row(i) {
-            let l = stencil.lap[e];
-            let um = u[stencil.cols[e] as usize];
-            lu[0] += l * um[0];
-            lu[1] += l * um[1];
-            lu[2] += l * um[2];
-        }
-        ulu += ui[0] * lu[0] + ui[1] * lu[1] + ui[2] * lu[2];
-        ub += ui[0] * bi[0] + ui[1] * bi[1] + ui[2] * bi[2];
-    }
-    1.5 * (stencil.rest_quadratic + ulu) - 3.0 * ub
+/// `E_arap(U, R) = 3/2 (A + U^T L' U) - sum_i tr(R_i S_i(U))` for positions `u` and
+/// rotations `r` (all vertices): the closed form of the module doc, whichever system the
+/// global step solves. Parallel over chunks of rows of a fixed size, summed in chunk order,
+/// so the value is the same at any thread count (the accelerator's safeguard decides on it).
+pub fn arap_energy(stencil: &Stencil, u: &[[f64; 3]], r: &[Mat3]) -> f64 {
+    use rayon::prelude::*;
+    const CHUNK: usize = 512;
+    let partial: Vec<(f64, f64)> = (0..u.len().div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let (mut ulu, mut trs) = (0.0, 0.0);
+            for i in c * CHUNK..((c + 1) * CHUNK).min(u.len()) {
+                let (ri, ui) = (&r[i], u[i]);
+                let mut lu = [0.0; 3];
+                for e in stencil.row(i) {
+                    let (l, um, pm) = (stencil.lap[e], u[stencil.cols[e] as usize], stencil.p[e]);
+                    lu[0] += l * um[0];
+                    lu[1] += l * um[1];
+                    lu[2] += l * um[2];
+                    // tr(R_i P_im u_m^T) = u_m . (R_i P_im)
+                    for k in 0..3 {
+                        trs += um[k] * (ri[k][0] * pm[0] + ri[k][1] * pm[1] + ri[k][2] * pm[2]);
+                    }
+                }
+                ulu += ui[0] * lu[0] + ui[1] * lu[1] + ui[2] * lu[2];
+            }
+            (ulu, trs)
+        })
+        .collect();
+    let (ulu, trs) = partial.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+    1.5 * (stencil.rest_quadratic + ulu) - trs
 }
 
-/// [`arap_energy`] for positions `u` that solve the global step for `b`, i.e. `(L' U)_i = b_i`
-/// on every free row: then `U^T L' U = sum_i U_i . b_i` over the free rows plus
+/// `E_arap` as `3/2 (A + U^T L' U) - 3 U . b` for positions `u` that solve the consistent
+/// global step ([`crate::GlobalSystem::Consistent`]) for `b`, i.e. `(L' U)_i = b_i` on every
+/// free row: then `U^T L' U = sum_i U_i . b_i` over the free rows plus
 /// `U_p . (L' U)_p` over the `pinned` ones, so the energy costs one pass over `n` vertices and
 /// the pinned rows' one-rings instead of a product with `L'` (6% of an iteration on
 /// bumpy.obj). A backward-stable solve leaves a residual at round-off, and so does this.
@@ -98,7 +112,7 @@ mod tests {
     fn closed_form_equals_the_literal_sum() {
         for mesh in [cubist_mesh::shapes::icosphere(2), cubist_mesh::shapes::grid(4, 3, 0.3)] {
             let n = mesh.n_vertices();
-            let stencil = Stencil::new(&mesh, false);
+            let stencil = Stencil::new(&mesh, false, crate::GlobalSystem::Reference);
             let mut seed = 7u64;
             let mut next = || {
                 seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -115,10 +129,8 @@ mod tests {
                     VertexState { r: rotation::fit_rotation(&m), ..VertexState::initial(1.0) }
                 })
                 .collect();
-            let mut b = vec![[0.0; 3]; n];
             let r: Vec<Mat3> = states.iter().map(|s| s.r).collect();
-            rhs(&stencil, &r, &mut b);
-            let fast = arap_energy(&stencil, &u, &b);
+            let fast = arap_energy(&stencil, &u, &r);
             let direct = arap_energy_direct(&mesh, &u, &r);
             assert!((fast - direct).abs() <= 1e-10 * direct.abs().max(1.0), "{fast} vs {direct}");
             // And S_i from the operator equals the literal D W D~^T.
@@ -165,7 +177,7 @@ mod tests {
             rhs(&stencil, &r, &mut b);
             let mut u = vec![[0.0; 3]; n];
             solver.solve(&b, &mut solver.scratch(), &mut u);
-            let full = arap_energy(&stencil, &u, &b);
+            let full = arap_energy(&stencil, &u, &r);
             let solved = arap_energy_solved(&stencil, &u, &b, pinned.iter().map(|&p| p as usize));
             assert!(full > 1e-3, "{full}: the test needs a deformation");
             assert!((full - solved).abs() <= 1e-12 * full.max(stencil.rest_quadratic), "{full} vs {solved}");
@@ -173,7 +185,7 @@ mod tests {
             // enough, so the two differ.
             let moved: Vec<[f64; 3]> = u.iter().map(|p| [p[0] * 1.1, p[1], p[2]]).collect();
             let far = arap_energy_solved(&stencil, &moved, &b, pinned.iter().map(|&p| p as usize));
-            assert!((arap_energy(&stencil, &moved, &b) - far).abs() > 1e-6);
+            assert!((arap_energy(&stencil, &moved, &r) - far).abs() > 1e-6);
         }
     }
 }

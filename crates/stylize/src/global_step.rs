@@ -121,7 +121,7 @@ impl GlobalSolver {
         for (ri, &vi) in free.iter().enumerate() {
             for e in stencil.row(vi as usize) {
                 let c = stencil.cols[e] as usize;
-                let l = stencil.lap[e];
+                let l = stencil.lap_solve[e];
                 match reduced_of[c] {
                     PINNED => {
                         for k in 0..3 {
@@ -393,10 +393,18 @@ pub fn rhs(stencil: &Stencil, rotations: &[Mat3], b: &mut [[f64; 3]]) {
 /// each with its stencil and factored solver.
 #[cfg(test)]
 pub(crate) fn test_systems() -> Vec<(cubist_mesh::TriMesh, Vec<u32>, Stencil, GlobalSolver)> {
+    test_systems_of(crate::GlobalSystem::Consistent)
+}
+
+/// [`test_systems`] with the global step's system chosen.
+#[cfg(test)]
+pub(crate) fn test_systems_of(
+    system: crate::GlobalSystem,
+) -> Vec<(cubist_mesh::TriMesh, Vec<u32>, Stencil, GlobalSolver)> {
     [(cubist_mesh::shapes::icosphere(3), vec![0u32]), (cubist_mesh::shapes::grid(9, 7, 0.2), vec![0, 5, 40])]
         .into_iter()
         .map(|(mesh, pinned)| {
-            let stencil = Stencil::new(&mesh, false);
+            let stencil = Stencil::new(&mesh, false, system);
             let solver = GlobalSolver::new(&stencil, mesh.positions(), &pinned).unwrap();
             (mesh, pinned, stencil, solver)
         })
@@ -407,11 +415,12 @@ pub(crate) fn test_systems() -> Vec<(cubist_mesh::TriMesh, Vec<u32>, Stencil, Gl
 mod tests {
     use super::*;
 
-    /// The solve's output satisfies `L' U = b` on every free row (the pinned rows are held at
+    /// The solve's output satisfies `L_s U = b` on every free row (the pinned rows are held at
     /// rest), to round-off relative to `b`, on a closed mesh and on one with a boundary.
     #[test]
     fn solve_satisfies_the_system_on_free_rows() {
-        for (mesh, pinned, stencil, solver) in test_systems() {
+        let both = [crate::GlobalSystem::Reference, crate::GlobalSystem::Consistent];
+        for (mesh, pinned, stencil, solver) in both.into_iter().flat_map(test_systems_of) {
             let n = mesh.n_vertices();
             assert_eq!(solver.order.len(), n - pinned.len());
             let b: Vec<[f64; 3]> =
@@ -426,7 +435,7 @@ mod tests {
                 let mut lu = [0.0; 3];
                 for e in stencil.row(i) {
                     for k in 0..3 {
-                        lu[k] += stencil.lap[e] * out[stencil.cols[e] as usize][k];
+                        lu[k] += stencil.lap_solve[e] * out[stencil.cols[e] as usize][k];
                     }
                 }
                 for k in 0..3 {

@@ -51,8 +51,8 @@ pub mod target;
 
 pub use error::Error;
 pub use params::{
-    ANDERSON_TIGHTENING, Acceleration, AdmmStart, Gauge, Handle, LAMBDA_DEGRADES_ABOVE, Orientation, Params,
-    Region, Selection,
+    ANDERSON_TIGHTENING, Acceleration, AdmmStart, Gauge, GlobalSystem, Handle, LAMBDA_DEGRADES_ABOVE,
+    Orientation, Params, Region, Selection,
 };
 pub use polyhedron::Polyhedron;
 pub use report::{IterationInfo, Report, Timings};

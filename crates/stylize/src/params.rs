@@ -100,6 +100,9 @@ pub struct Params {
     /// them; default `false` so that results match the reference, and the pipeline turns it
     /// on for its coarse meshes.
     pub nonnegative_weights: bool,
+    /// Which linear system the global step solves. Default [`GlobalSystem::Reference`], the
+    /// authors' program's.
+    pub global_system: GlobalSystem,
     /// Optional acceleration of the local-global iteration. Default [`Acceleration::None`]
     /// (the plain iteration of the paper), so that results follow the reference's; the
     /// pipeline defaults to Anderson on its coarse meshes, where it was measured on every
@@ -173,6 +176,7 @@ impl Default for Params {
             gauge: Gauge::PinnedVertex,
             monotone: true,
             nonnegative_weights: false,
+            global_system: GlobalSystem::Reference,
             acceleration: Acceleration::None,
             admm_start: AdmmStart::Reference,
         }
@@ -381,6 +385,29 @@ pub enum Acceleration {
         /// History length, `1..=20`; 5 is typical.
         m: usize,
     },
+}
+
+/// The global step's linear system (\[LJ19\] Algorithm 1, line 7; algorithms.md, "global
+/// step"). Both share the local step, whose spokes and rims carry each edge's full cotangent
+/// weight `w_jk = 1/2 (cot alpha + cot beta)`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GlobalSystem {
+    /// The reference's (libigl `cotmatrix`, `arap_rhs` with spokes and rims,
+    /// `min_quad_with_fixed`): the cotangent Laplacian, and a right-hand side in which each
+    /// face's half-edges carry that face's own half-cotangent `1/2 cot` times the face's mean
+    /// rotation. The matrix is the sum of the faces' Dirichlet energies, positive
+    /// semi-definite on every mesh, so the pinned system always factors and its energy cannot
+    /// go negative, obtuse triangles or not.
+    #[default]
+    Reference,
+    /// The exact minimiser of the local step's energy: every half-edge carries its edge's
+    /// full weight in the matrix and the right-hand side too. The energy then never rises
+    /// from one iteration to the next, but where cotangent weights are negative (obtuse
+    /// fans, common on decimated meshes) the matrix is indefinite: the energy is unbounded
+    /// below, results grow spikes, and a mesh of several components may not factor at all.
+    /// Kept for the monotone energy, which the property tests check.
+    Consistent,
 }
 
 /// How much more tightly [`Acceleration::Anderson`] solves the local step: ADMM's `abstol`

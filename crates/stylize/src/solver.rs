@@ -129,7 +129,7 @@ impl Stylizer {
             order.iter().zip(&areas).map(|(&v, a)| controls.lambda[v as usize] * a).collect();
         let target = AnyTarget::new(&params.target, controls.frames.permuted(&order), params.axis_weights)?;
 
-        let stencil = Stencil::new(&rest_mesh, params.nonnegative_weights);
+        let stencil = Stencil::new(&rest_mesh, params.nonnegative_weights, params.global_system);
         if let Some(e) = stencil.p.iter().chain(&stencil.g).position(|v| !v.iter().all(|x| x.is_finite())) {
             return Err(Error::NonFinite {
                 stage: "rest geometry",
@@ -329,7 +329,7 @@ impl Stylizer {
             if accelerated {
                 // Safeguard: keep the extrapolated iterate only if its energy (with the
                 // rotations just fitted to it) is not above the last plain energy.
-                let trial = energy::arap_energy(&self.stencil, &u, &b) + sums.cubeness;
+                let trial = energy::arap_energy(&self.stencil, &u, &rotations) + sums.cubeness;
                 if trial <= last_energy {
                     report.accelerated_steps += 1;
                 } else {
@@ -348,7 +348,11 @@ impl Stylizer {
             }
             std::mem::swap(&mut u, &mut u_prev);
             self.global.solve(&b, &mut scratch, &mut u);
-            let energy_arap = energy::arap_energy_solved(&self.stencil, &u, &b, self.global.pinned_rows());
+            let energy_arap = if self.stencil.consistent {
+                energy::arap_energy_solved(&self.stencil, &u, &b, self.global.pinned_rows())
+            } else {
+                energy::arap_energy(&self.stencil, &u, &rotations)
+            };
             let energy_cubeness = sums.cubeness;
             timings.global += t.elapsed().as_secs_f64();
 

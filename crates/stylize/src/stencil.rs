@@ -21,12 +21,22 @@
 //!   demands).
 //!
 //! The energy's ARAP part then has the closed form
-//! `E_arap(U, R) = 3/2 (A + U^T L' U) - 3 U . b(R)` with `A = sum_f sum_e h_e |d_e|^2` and `L'`
-//! the Laplacian with weights `sum_{f ∋ jk} h_e` (twice the cotangent Laplacian on interior
-//! edges, once on boundary edges), which is also the global step's matrix, so the global step
-//! minimises exactly this energy (see `energy.rs`).
+//! `E_arap(U, R) = 3/2 (A + U^T L' U) - 3 U . b(R) = 3/2 (A + U^T L' U) - sum_i tr(R_i S_i)`
+//! with `A = sum_f sum_e h_e |d_e|^2` and `L'` the Laplacian with weights `sum_{f ∋ jk} h_e`
+//! (twice the cotangent Laplacian on interior edges, once on boundary edges); see `energy.rs`.
+//!
+//! The global step solves `L_s U = b_s(R)` (algorithms.md, "global step"). With
+//! [`GlobalSystem::Consistent`] that is `L' U = b(R)` with the operators above, the exact
+//! minimiser of `E_arap`. With [`GlobalSystem::Reference`] (the default, the authors'
+//! program's) the half-edge `e` of face `f` carries that face's own half-cotangent
+//! `c_{f,e} = 1/2 cot(angle opposite e in f)` instead of `h_e`: `L_s` is the cotangent
+//! Laplacian (`sum_f c_{f,e}` per edge, a sum of per-face Dirichlet energies, positive
+//! semi-definite on every mesh) and `b_s` is built like `b` from corner vectors weighted by
+//! `c_{f,e}`.
 
-use cubist_mesh::{CsrMatrix, TriMesh, cotan_laplacian};
+use cubist_mesh::{CsrMatrix, TriMesh, cotan_laplacian, geometry};
+
+use crate::GlobalSystem;
 
 /// The operators `P`, `G` and `L` on one CSR pattern.
 #[derive(Debug, Clone)]
@@ -37,17 +47,24 @@ pub struct Stencil {
     pub cols: Vec<u32>,
     /// `P_im` per entry.
     pub p: Vec<[f64; 3]>,
-    /// `G_im` per entry.
+    /// The global step's right-hand side operator `G_im` per entry (`b_s`, see the module doc).
     pub g: Vec<[f64; 3]>,
-    /// The energy's Laplacian `L'_im` (positive semi-definite, see the module doc) per entry.
+    /// The energy's Laplacian `L'_im` per entry.
     pub lap: Vec<f64>,
+    /// The global step's matrix `L_s` per entry: the cotangent Laplacian, or `L'` with
+    /// [`GlobalSystem::Consistent`].
+    pub lap_solve: Vec<f64>,
+    /// Whether the global step solves `L' U = b` exactly ([`GlobalSystem::Consistent`]), which
+    /// lets the energy use the solved form.
+    pub consistent: bool,
     /// `A = sum_f sum_e h_e |d_e|^2 = V^T L' V`, the rest part of the ARAP energy.
     pub rest_quadratic: f64,
 }
 
 impl Stencil {
     /// Builds the operators for `mesh` (the rest mesh in the normalised frame).
-    pub fn new(mesh: &TriMesh, nonnegative_weights: bool) -> Self {
+    pub fn new(mesh: &TriMesh, nonnegative_weights: bool, system: GlobalSystem) -> Self {
+        let consistent = system == GlobalSystem::Consistent;
         let lap: CsrMatrix = cotan_laplacian(mesh);
         let n = mesh.n_vertices();
         let offsets: Vec<u32> = lap.offsets.iter().map(|&o| o as u32).collect();
@@ -64,40 +81,59 @@ impl Stencil {
             }
         };
         let mut lap_half = vec![0.0; lap.nnz()];
-        for f in mesh.faces() {
-            let v = f.map(|x| pos[x as usize]);
-            // Each half-edge (c, c1) carries the full cotangent weight of its edge.
-            // With `nonnegative_weights` a negative weight (an edge whose opposite angles sum
-            // past 180 degrees) counts as zero, which keeps the ARAP energy bounded below.
-            let w: [f64; 3] = [0, 1, 2].map(|c| {
-                let w = -lap.values[entry(f[c] as usize, f[(c + 1) % 3] as usize)];
-                if nonnegative_weights { w.max(0.0) } else { w }
-            });
-            let mut corner = [[0.0; 3]; 3];
-            for c in 0..3 {
+        let mut lap_solve = if consistent { Vec::new() } else { vec![0.0; lap.nnz()] };
+        // The corner vectors of one face for half-edge weights `w` (half-edge (c, c1) has
+        // weight w[c], half-edge (c2, c) weight w[c2]).
+        let corners = |v: &[[f64; 3]; 3], w: &[f64; 3]| -> [[f64; 3]; 3] {
+            [0, 1, 2].map(|c| {
                 let (c1, c2) = ((c + 1) % 3, (c + 2) % 3);
-                // Half-edge (c, c1) has weight w[c]; half-edge (c2, c) has weight w[c2].
-                corner[c] = [0, 1, 2].map(|k| w[c] * (v[c][k] - v[c1][k]) + w[c2] * (v[c][k] - v[c2][k]));
+                [0, 1, 2].map(|k| w[c] * (v[c][k] - v[c1][k]) + w[c2] * (v[c][k] - v[c2][k]))
+            })
+        };
+        // With `nonnegative_weights` a negative weight counts as zero.
+        let clamp = |w: f64| if nonnegative_weights { w.max(0.0) } else { w };
+        for (fi, f) in mesh.faces().iter().enumerate() {
+            let v = f.map(|x| pos[x as usize]);
+            // Each half-edge (c, c1) carries the full cotangent weight of its edge (the local
+            // step's and the energy's weights).
+            let w: [f64; 3] =
+                [0, 1, 2].map(|c| clamp(-lap.values[entry(f[c] as usize, f[(c + 1) % 3] as usize)]));
+            // The face's own half-cotangent of each half-edge: cot[k] is the angle at corner k,
+            // opposite half-edge (k + 1, k + 2).
+            let cot = geometry::face_cotangents(mesh, fi);
+            let c_face: [f64; 3] = [0, 1, 2].map(|c| clamp(0.5 * cot[(c + 2) % 3]));
+            let corner = corners(&v, &w);
+            let corner_solve = if consistent { corner } else { corners(&v, &c_face) };
+            for c in 0..3 {
+                let c1 = (c + 1) % 3;
                 let d: [f64; 3] = [0, 1, 2].map(|k| v[c1][k] - v[c][k]);
                 rest_quadratic += w[c] * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
                 let (a, b) = (f[c] as usize, f[c1] as usize);
-                lap_half[entry(a, b)] -= w[c];
-                lap_half[entry(b, a)] -= w[c];
-                lap_half[entry(a, a)] += w[c];
-                lap_half[entry(b, b)] += w[c];
+                for (lap, weight) in [(&mut lap_half, w[c]), (&mut lap_solve, c_face[c])] {
+                    if lap.is_empty() {
+                        continue;
+                    }
+                    lap[entry(a, b)] -= weight;
+                    lap[entry(b, a)] -= weight;
+                    lap[entry(a, a)] += weight;
+                    lap[entry(b, b)] += weight;
+                }
             }
             for a in 0..3 {
                 for b in 0..3 {
                     let e = entry(f[a] as usize, f[b] as usize);
                     for k in 0..3 {
                         p[e][k] += corner[b][k];
-                        g[e][k] += corner[a][k] / 3.0;
+                        g[e][k] += corner_solve[a][k] / 3.0;
                     }
                 }
             }
         }
+        if consistent {
+            lap_solve = lap_half.clone();
+        }
         debug_assert_eq!(offsets.len(), n + 1);
-        Self { offsets, cols: lap.cols, p, g, lap: lap_half, rest_quadratic }
+        Self { offsets, cols: lap.cols, p, g, lap: lap_half, lap_solve, consistent, rest_quadratic }
     }
 
     /// The entry range of row `i`.

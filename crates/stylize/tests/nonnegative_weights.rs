@@ -1,9 +1,18 @@
-//! Regression (found on the bunny decimated to 2k faces): negative cotangent weights make the
-//! ARAP energy unbounded below, and the stylization drove it negative with a spike. With
-//! `nonnegative_weights` the ARAP part stays a sum of squares.
+//! Negative cotangent weights (obtuse fans, common on decimated meshes): the consistent global
+//! system is then indefinite, its ARAP energy unbounded below, and the stylization drives it
+//! negative (found on the bunny decimated to 2k faces, with a spike). The reference's system
+//! is positive semi-definite, but its local step still sees the signed weights, so on a
+//! strongly obtuse mesh the ARAP energy can end below zero too, by less; `nonnegative_weights`
+//! keeps it a sum of squares in every iteration, with either system.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use std::ops::ControlFlow;
 
 use cubist_mesh::{TriMesh, geometry, shapes};
-use cubist_stylize::{Params, stylize};
+use cubist_stylize::{GlobalSystem, Params, Stylizer};
 
 /// An icosphere squashed to a thin lens: most faces get an obtuse angle, so many edges have
 /// negative cotangent weights.
@@ -13,13 +22,56 @@ fn lens() -> TriMesh {
     m.with_positions(p).expect("finite positions")
 }
 
+/// The smallest ARAP energy over every iteration of a run, and whether every output
+/// coordinate is finite.
+fn lowest_arap(mesh: &TriMesh, params: &Params) -> (f64, bool) {
+    let mut lowest = f64::INFINITY;
+    let s = Stylizer::new(mesh, params).unwrap();
+    let out = s
+        .run(None, &mut |info| {
+            lowest = lowest.min(info.energy_arap);
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    (lowest, out.positions.iter().flatten().all(|x| x.is_finite()))
+}
+
 #[test]
-fn clamped_weights_keep_the_arap_energy_non_negative() {
+fn signed_weights_can_drive_the_arap_energy_negative_and_clamping_prevents_it() {
     let mesh = lens();
     let negative = geometry::cotangents(&mesh).iter().flatten().filter(|&&c| c < 0.0).count();
     assert!(negative > 0, "the fixture must have obtuse angles");
-    let params = Params { nonnegative_weights: true, lambda: 0.4, ..Params::default() };
-    let out = stylize(&mesh, &params).unwrap();
-    assert!(out.report.energy_arap >= -1e-12, "ARAP energy {}", out.report.energy_arap);
-    assert!(out.positions.iter().flatten().all(|x| x.is_finite()));
+    let run = |global_system, nonnegative_weights| {
+        lowest_arap(&mesh, &Params { lambda: 0.4, global_system, nonnegative_weights, ..Params::default() })
+    };
+    // The failure the flag prevents, worst with the consistent system.
+    let (consistent, _) = run(GlobalSystem::Consistent, false);
+    let (reference, _) = run(GlobalSystem::Reference, false);
+    assert!(consistent < -1e-3, "lowest ARAP energy {consistent}");
+    assert!(reference > 2.0 * consistent, "{reference} against {consistent}");
+    for system in [GlobalSystem::Reference, GlobalSystem::Consistent] {
+        let (lowest, finite) = run(system, true);
+        assert!(lowest >= -1e-12, "{system:?}, clamped: ARAP energy {lowest}");
+        assert!(finite);
+    }
+}
+
+/// Several copies of the lens: one pinned vertex per component, and every component's block
+/// of the reference's Laplacian is positive definite, so it factors and runs.
+#[test]
+fn a_mesh_of_several_obtuse_components_factors_and_runs() {
+    let one = lens();
+    let n = one.n_vertices() as u32;
+    let mut positions = Vec::new();
+    let mut faces = Vec::new();
+    for c in 0..3u32 {
+        positions.extend(one.positions().iter().map(|p| [p[0] + 3.0 * f64::from(c), p[1], p[2]]));
+        faces.extend(one.faces().iter().map(|f| f.map(|v| v + c * n)));
+    }
+    let mesh = TriMesh::new(positions, faces).unwrap();
+    let params = Params { lambda: 0.4, nonnegative_weights: true, ..Params::default() };
+    let (lowest, finite) = lowest_arap(&mesh, &params);
+    assert!(lowest >= -1e-12 && finite, "ARAP energy {lowest}");
+    let (_, finite) = lowest_arap(&mesh, &Params { lambda: 0.4, ..Params::default() });
+    assert!(finite);
 }

@@ -164,7 +164,14 @@ fn energy_never_rises_for_any_target() {
     targets.push(Polyhedron::Normals(twelve_normals()));
     for (mi, mesh) in meshes.iter().enumerate() {
         for t in &targets {
-            let (e, out) = energies(mesh, &Params { lambda: 0.5, target: t.clone(), ..Params::default() });
+            // The consistent system: each step minimises the energy (see properties.rs).
+            let params = Params {
+                lambda: 0.5,
+                target: t.clone(),
+                global_system: cubist_stylize::GlobalSystem::Consistent,
+                ..Params::default()
+            };
+            let (e, out) = energies(mesh, &params);
             for w in e.windows(2) {
                 assert!(w[1] <= w[0] + ROUNDOFF * w[0].abs(), "mesh {mi} {t:?}: {} -> {}", w[0], w[1]);
             }

@@ -11,9 +11,12 @@ use common::{ROUNDOFF, energies, max_dist, scaled};
 
 use cubist_mesh::{TriMesh, geometry, shapes};
 use cubist_stylize::{
-    Acceleration, Error, Handle, Orientation, Params, Region, Selection, Stylizer, stylize,
+    Acceleration, Error, GlobalSystem, Handle, Orientation, Params, Region, Selection, Stylizer, stylize,
 };
 
+/// With the consistent global system every step minimises the energy, so it never rises; the
+/// reference's system minimises a different quadratic and only converges to about the same
+/// energy (tests/reference.rs).
 #[test]
 fn energy_never_rises() {
     let meshes = [
@@ -23,7 +26,8 @@ fn energy_never_rises() {
     ];
     for (mi, mesh) in meshes.iter().enumerate() {
         for lambda in [0.2, 1.0] {
-            let (e, out) = energies(mesh, &Params { lambda, ..Params::default() });
+            let params = Params { lambda, global_system: GlobalSystem::Consistent, ..Params::default() };
+            let (e, out) = energies(mesh, &params);
             assert!(out.report.converged, "mesh {mi} lambda {lambda}");
             for w in e.windows(2) {
                 assert!(

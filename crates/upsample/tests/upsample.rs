@@ -173,8 +173,10 @@ fn refinement_stops_at_its_tolerance() {
         let params = Params { refine_iterations: 2000, refine_tolerance, ..Params::default() };
         upsample(&h, &coarse, &styled, &params, &mut |_, _| {}).unwrap().report.refine_iterations
     };
+    // The reference's global system stalls near reldV 5e-5 here (its local and global steps
+    // minimise different energies), so the tight tolerance stays above that.
     let (loose, default, tight) =
-        (iterations(1e-2), iterations(Params::default().refine_tolerance), iterations(2e-5));
+        (iterations(1e-2), iterations(Params::default().refine_tolerance), iterations(6e-5));
     assert!(1 <= loose && loose < default && default < tight && tight < 2000, "{loose} {default} {tight}");
 }
 
