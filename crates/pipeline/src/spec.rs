@@ -79,26 +79,22 @@ pub enum MissedTarget {
 
 /// The face count decimation aims for when the config sets none of `target_faces`,
 /// `target_ratio`, `max_error_rel`: 20,000 faces is where cubic stylization of a scan stays
-/// interactive (the numbers in issue 6) while keeping the shape's large features.
+/// interactive while keeping the shape's large features.
 pub const DEFAULT_TARGET_FACES: usize = 20_000;
 
 /// The pipeline's `stylize.acceleration` when the config sets none: Anderson acceleration
 /// with `m = 5`, where `cubist_stylize` and `cubist stylize` default to the reference's plain
-/// iteration. On the coarse meshes the pipeline stylizes it takes 1.7-14.5x fewer outer
-/// iterations and ends within 0.08% of the plain run's energy, lower in 22 of 25 cases (every
-/// shared mesh decimated to 2k, 5k and 20k faces, `scripts/accelerated_coarse.sh`); on
-/// igea-loop-1m.ply at 20k faces 96 against 796 iterations, which takes the cold run of
-/// `configs/igea-1m.toml` from about 4.4 s to 3.5 s. `acceleration = "none"` gives the
+/// iteration: on the coarse meshes the pipeline stylizes it takes several times fewer outer
+/// iterations to about the same energy (docs/stylization.md). `acceleration = "none"` gives the
 /// reference's iteration.
 pub const DEFAULT_ACCELERATION: cubist_stylize::Acceleration =
     cubist_stylize::Acceleration::Anderson { m: 5 };
 
 /// The pipeline's `stylize.nonnegative_weights` when the config sets none: `true`, where
 /// `cubist_stylize` defaults to the reference's signed cotangent weights. Decimated meshes
-/// have obtuse triangles (8% of bumpy's edges at 20k faces, 11% of the bunny's) whose
-/// negative weights make the ARAP energy unbounded below: the bunny at 2k faces reached a
-/// negative energy and grew a spike; clamped, bumpy's coarse energy is 0.497 against the
-/// direct run's 0.493.
+/// have many obtuse triangles, whose negative weights make the ARAP energy unbounded below:
+/// the bunny decimated to 2,000 faces ends at ARAP energy -0.032 with signed weights, +0.022
+/// clamped (docs/decisions.md).
 pub const DEFAULT_NONNEGATIVE_WEIGHTS: bool = true;
 
 /// `[input]`.
