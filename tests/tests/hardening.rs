@@ -407,27 +407,22 @@ fn a_study_writes_each_combination_under_its_own_name() {
 }
 
 /// Starts `args`, waits until a temporary file of a write appears anywhere in the scene, lets
-/// the write go on for `delay`, then kills the process with SIGKILL. Returns whether a
-/// temporary was seen.
+/// the write go on for `delay`, then kills the process with SIGKILL. Returns whether it was
+/// killed while still running (rather than having finished first).
 fn kill_mid_write(s: &Scene, args: &[&str], delay: Duration) -> bool {
-    let args: Vec<String> =
-        args.iter().map(|a| a.strip_prefix('@').map_or_else(|| (*a).to_owned(), |n| s.s(n))).collect();
+    let args: Vec<String> = args.iter().map(|a| a.strip_prefix('@').map_or_else(|| (*a).to_owned(), |n| s.s(n))).collect();
     let mut child = common::cubist().args(&args).stderr(std::process::Stdio::null()).spawn().unwrap();
     let started = Instant::now();
-    let mut seen = false;
-    while started.elapsed() < Duration::from_secs(60) {
+    while started.elapsed() < Duration::from_secs(60) && child.try_wait().unwrap().is_none() {
         if !s.temporaries().is_empty() {
-            seen = true;
             std::thread::sleep(delay);
             break;
         }
-        if child.try_wait().unwrap().is_some() {
-            break;
-        }
     }
+    let running = child.try_wait().unwrap().is_none();
     let _ = child.kill();
     let _ = child.wait();
-    seen
+    running
 }
 
 #[test]
@@ -444,6 +439,7 @@ fn a_killed_write_leaves_nothing_a_rerun_does_not_remove() {
             killed_mid_write += 1;
             assert!(!s.p("out.obj").exists(), "a killed write never leaves a final name");
         }
+        let _ = std::fs::remove_file(s.p("out.obj"));
     }
     assert!(killed_mid_write > 0, "no kill landed during a write");
     let o = s.run(&["convert", "@big.ply", "@out.obj"]);

@@ -25,8 +25,8 @@
 //! - `refine_iterations > 0` runs up to that many full-resolution `cubist-stylize` iterations
 //!   warm-started from the upsampled positions, stopping once reldV < `refine_tolerance`
 //!   (default 1e-4). Refined this way from 20k faces, the pipeline lands on the converged direct
-//!   stylization of bumpy, rocker-arm and the bunny within every target of issue 5 (workspace
-//!   README, "Upsampling against direct stylization").
+//!   stylization of bumpy, rocker-arm and the bunny within every quality target
+//!   (`docs/upsampling.md`).
 //!
 //! # Measured: Kept against Refit
 //! Pipeline (cubist-decimate to N, cubist-stylize defaults, upsample) against stylizing the
@@ -42,7 +42,7 @@
 //! | bunny 20k | 2.42 / 6.0 | 2.41 / 4.7 | 3.2 % | 3.1 % | 0.238 | 0.227 | 0.378 |
 //!
 //! (Per-vertex distances from the example's own output; the Hausdorff comparison of all nine
-//! cases of issue 5, with and without refinement, is in the workspace README.)
+//! cases, with and without refinement, is in `docs/upsampling.md`.)
 //!
 //! The two agree to a few percent everywhere: the gap to the direct run is the coarse
 //! stylization's, not the upsampler's. Refit is slightly smoother (lower max distance) but

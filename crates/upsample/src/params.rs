@@ -54,8 +54,8 @@ pub struct Params {
     /// displacement already made, so its `reldV` is small from the first step: at `1e-3` the
     /// refinement of rocker-arm.obj upsampled from 20k faces stopped before it had moved the
     /// result (Hausdorff mean 0.549 % of the diagonal from the converged direct stylization,
-    /// 0.560 % unrefined), at `1e-4` it took 29 iterations and ended at 0.17 % (README,
-    /// "Upsampling against direct stylization").
+    /// 0.560 % unrefined), at `1e-4` it took 29 iterations and ended at 0.17 %
+    /// (`docs/upsampling.md`).
     pub refine_tolerance: f64,
     /// The stylization used by the refinement; it should be the one that deformed the coarse
     /// mesh. Its `max_iterations` and `reldv_tolerance` are replaced by `refine_iterations`
