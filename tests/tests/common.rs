@@ -33,7 +33,7 @@ pub fn shared_mesh(name: &str) -> Option<PathBuf> {
     if p.exists() {
         Some(p)
     } else {
-        eprintln!("note: {} is absent; skipping", p.display());
+        cubist_mesh::shared_meshes::absent(&p);
         None
     }
 }

@@ -410,7 +410,8 @@ fn a_study_writes_each_combination_under_its_own_name() {
 /// the write go on for `delay`, then kills the process with SIGKILL. Returns whether it was
 /// killed while still running (rather than having finished first).
 fn kill_mid_write(s: &Scene, args: &[&str], delay: Duration) -> bool {
-    let args: Vec<String> = args.iter().map(|a| a.strip_prefix('@').map_or_else(|| (*a).to_owned(), |n| s.s(n))).collect();
+    let args: Vec<String> =
+        args.iter().map(|a| a.strip_prefix('@').map_or_else(|| (*a).to_owned(), |n| s.s(n))).collect();
     let mut child = common::cubist().args(&args).stderr(std::process::Stdio::null()).spawn().unwrap();
     let started = Instant::now();
     while started.elapsed() < Duration::from_secs(60) && child.try_wait().unwrap().is_none() {

@@ -16,7 +16,7 @@ const MESHES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/meshe
 fn fixtures() -> Vec<PathBuf> {
     let dir = Path::new(MESHES);
     let Ok(entries) = std::fs::read_dir(dir) else {
-        eprintln!("note: {MESHES} not found, skipping the fixture tests");
+        cubist_mesh::shared_meshes::absent(dir);
         return Vec::new();
     };
     let mut paths: Vec<PathBuf> = entries
@@ -247,10 +247,11 @@ fn scale_and_thread_count_do_not_change_the_result_and_runs_repeat_exactly() {
 #[test]
 fn raw_klein_bottle_with_doubled_faces_is_locked_not_a_crash() {
     let path = Path::new(MESHES).join("kleinBottle.obj");
-    let Ok(raw) = cubist_io::read_mesh(&path) else {
-        eprintln!("note: {} not found, skipping", path.display());
+    if !path.exists() {
+        cubist_mesh::shared_meshes::absent(&path);
         return;
-    };
+    }
+    let raw = cubist_io::read_mesh(&path).unwrap();
     let out = run(&raw, &Params { target_ratio: Some(0.1), ..Params::default() });
     assert_eq!(out.report.stop, StopReason::NoValidCollapse);
     assert_eq!(out.report.locked_vertices, raw.n_vertices());
@@ -262,7 +263,7 @@ fn raw_klein_bottle_with_doubled_faces_is_locked_not_a_crash() {
 fn bunny_holes_stay_open_and_locked_boundaries_stay_put() {
     let path = Path::new(MESHES).join("stanford-bunny.obj");
     if !path.exists() {
-        eprintln!("note: {} not found, skipping", path.display());
+        cubist_mesh::shared_meshes::absent(&path);
         return;
     }
     let mesh = load_clean(&path);

@@ -13,7 +13,7 @@ fn shared(file: &str) -> Option<std::path::PathBuf> {
     if path.exists() {
         Some(path)
     } else {
-        println!("note: {} not found; skipping", path.display());
+        cubist_mesh::shared_meshes::absent(&path);
         None
     }
 }

@@ -15,7 +15,7 @@ fn meshes_dir() -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir.to_path_buf())
     } else {
-        println!("note: {} not found; skipping the real-mesh tests", dir.display());
+        cubist_mesh::shared_meshes::absent(dir);
         None
     }
 }

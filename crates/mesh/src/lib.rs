@@ -28,6 +28,7 @@ mod laplacian;
 pub mod math;
 mod normalize;
 pub mod shapes;
+pub mod shared_meshes;
 pub mod topology;
 mod trimesh;
 

@@ -22,15 +22,22 @@
 //! - [`Report`] (`report.rs`): iterations, energies (`energy.rs`), timings.
 //!
 //! ```
-//! use cubist_mesh::shapes;
+//! use cubist_mesh::{TriMesh, geometry, shapes};
 //! use cubist_stylize::{Params, stylize};
 //!
-//! let sphere = shapes::icosphere(2);
-//! let out = stylize(&sphere, &Params::default()).unwrap();
-//! assert_eq!(out.positions.len(), sphere.n_vertices());
+//! let sphere = shapes::icosphere(3);
+//! let out = stylize(&sphere, &Params { lambda: 0.4, ..Params::default() }).unwrap();
 //! assert!(out.report.converged);
-//! // The sphere became more cubic: its cubeness energy fell below the sphere's.
-//! assert!(out.report.energy < out.report.energy_cubeness * 2.0);
+//! let cubic = sphere.with_positions(out.positions).unwrap();
+//! // The share of the surface whose normal lies within 10 degrees of a coordinate axis.
+//! let axis_aligned = |m: &TriMesh| {
+//!     let (normals, areas) = (geometry::face_normals(m), geometry::face_areas(m));
+//!     let near = |n: &[f64; 3]| n.iter().any(|c| c.abs() > 10f64.to_radians().cos());
+//!     let aligned: f64 = normals.iter().zip(&areas).filter(|(n, _)| near(n)).map(|(_, a)| a).sum();
+//!     aligned / areas.iter().sum::<f64>()
+//! };
+//! let (before, after) = (axis_aligned(&sphere), axis_aligned(&cubic));
+//! assert!(after > 3.0 * before, "{before} -> {after}");
 //! ```
 
 mod anderson;

@@ -61,8 +61,12 @@ pub struct Params {
     /// all coordinates). Range `(0, 1)`. Default `1e-3`, the reference's.
     pub reldv_tolerance: f64,
     /// Per-axis weights `(w_x, w_y, w_z)` of the cubeness term `lambda a_i sum_k w_k |(Q^T R_i
-    /// n_i)_k|` (\[LJ19\] section 5, "per-axis"): a smaller weight lets that axis stay round.
-    /// Each in `[0, inf)`. Default `[1, 1, 1]` (the plain 1-norm of \[LJ19\] eq. 1).
+    /// n_i)_k|` (\[LJ19\] section 5, "per-axis"). `w_k` penalises the `k`-th component of every
+    /// rotated normal, so it pushes normals off that axis: with `[1, 0, 0]` nothing is left
+    /// facing +-x and the surface leans towards being parallel to x, staying round across it
+    /// (no weight snaps its normals onto y or z); the cube's `[1, 1, 1]` snaps normals onto
+    /// all three axes. A weight of 0 leaves that component free. Each in `[0, inf)`. Default `[1, 1, 1]` (the plain 1-norm of
+    /// \[LJ19\] eq. 1).
     pub axis_weights: [f64; 3],
     /// A painted per-vertex `lambda_i` (\[LJ19\] section 5): one value `>= 0` per input vertex,
     /// replacing the global [`Params::lambda`] (regions then blend on top). Default `None`.

@@ -75,3 +75,26 @@ fn a_mesh_of_several_obtuse_components_factors_and_runs() {
     let (_, finite) = lowest_arap(&mesh, &Params { lambda: 0.4, ..Params::default() });
     assert!(finite);
 }
+
+/// Degenerate parts: a zero-area face is refused by name (clean it first), and a component
+/// that is a thin sliver still factors and leaves every output coordinate finite.
+#[test]
+fn degenerate_components_are_refused_by_name_or_stay_finite() {
+    let sphere = shapes::icosphere(2);
+    let n = sphere.n_vertices() as u32;
+    let with = |extra: [[f64; 3]; 3]| {
+        let mut positions = sphere.positions().to_vec();
+        positions.extend(extra);
+        let mut faces = sphere.faces().to_vec();
+        faces.push([n, n + 1, n + 2]);
+        TriMesh::new(positions, faces).unwrap()
+    };
+    let flat = with([[3.0, 0.0, 0.0], [4.0, 0.0, 0.0], [5.0, 0.0, 0.0]]);
+    let err = Stylizer::new(&flat, &Params::default()).unwrap_err().to_string();
+    assert!(err.contains(&format!("face {}", sphere.n_faces())), "{err}");
+    let sliver = with([[3.0, 0.0, 0.0], [4.0, 0.0, 0.0], [5.0, 1e-6, 0.0]]);
+    for system in [GlobalSystem::Reference, GlobalSystem::Consistent] {
+        let (_, finite) = lowest_arap(&sliver, &Params { global_system: system, ..Params::default() });
+        assert!(finite, "{system:?}");
+    }
+}

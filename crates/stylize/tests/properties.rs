@@ -330,3 +330,35 @@ fn anderson_reaches_the_same_energy() {
         acc.report.accelerated_steps
     );
 }
+
+/// The area-weighted mean of `|n_k|` over the faces, per axis `k`, and the share of the area
+/// whose normal lies within 5 degrees of `+-k`.
+fn normal_stats(mesh: &TriMesh) -> ([f64; 3], [f64; 3]) {
+    let (normals, areas) = (geometry::face_normals(mesh), geometry::face_areas(mesh));
+    let total: f64 = areas.iter().sum();
+    let cos5 = 5f64.to_radians().cos();
+    let mean =
+        [0, 1, 2].map(|k| normals.iter().zip(&areas).map(|(n, a)| n[k].abs() * a).sum::<f64>() / total);
+    let near = [0, 1, 2].map(|k| {
+        normals.iter().zip(&areas).filter(|(n, _)| n[k].abs() > cos5).map(|(_, a)| a).sum::<f64>() / total
+    });
+    (mean, near)
+}
+
+/// `axis_weights` does what its documentation says: a weight on x alone pushes normals off
+/// x (nothing is left facing +-x, and the normals' x parts shrink below even the cube's),
+/// while the cube's weights snap normals onto all three axes.
+#[test]
+fn an_axis_weight_pushes_normals_off_its_axis() {
+    let mesh = scaled(&shapes::icosphere(3), [1.0, 0.8, 0.9]);
+    let stats = |axis_weights: [f64; 3]| {
+        let out = stylize(&mesh, &Params { lambda: 0.4, axis_weights, ..Params::default() }).unwrap();
+        normal_stats(&mesh.with_positions(out.positions).unwrap())
+    };
+    let (round, _) = normal_stats(&mesh);
+    let (cube_mean, cube_near) = stats([1.0; 3]);
+    let (x_mean, x_near) = stats([1.0, 0.0, 0.0]);
+    assert!(cube_near.iter().all(|&s| s > 0.05), "the cube faces every axis: {cube_near:?}");
+    assert!(x_near[0] < 0.25 * cube_near[0], "+-x: {} against the cube's {}", x_near[0], cube_near[0]);
+    assert!(x_mean[0] < cube_mean[0] && x_mean[0] < round[0], "{x_mean:?} {cube_mean:?} {round:?}");
+}

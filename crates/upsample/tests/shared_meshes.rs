@@ -18,7 +18,7 @@ const MAX_DEFAULT_FACES: usize = 100_000;
 fn shared_meshes() -> Option<Vec<PathBuf>> {
     let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/meshes"));
     let Ok(entries) = std::fs::read_dir(dir) else {
-        eprintln!("note: {} is absent; skipping the shared-mesh tests", dir.display());
+        cubist_mesh::shared_meshes::absent(dir);
         return None;
     };
     let mut paths: Vec<PathBuf> = entries

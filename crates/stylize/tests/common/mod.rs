@@ -13,7 +13,7 @@ use cubist_stylize::{Params, Stylized, Stylizer};
 pub fn load_shared(name: &str) -> Option<TriMesh> {
     let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/meshes")).join(name);
     if !Path::new(&path).exists() {
-        eprintln!("skipping: {} not found", path.display());
+        cubist_mesh::shared_meshes::absent(&path);
         return None;
     }
     let mesh = cubist_io::read_mesh(&path).expect("readable mesh");
