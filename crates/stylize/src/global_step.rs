@@ -1,20 +1,20 @@
 //! The global step \[LJ19\] section 4.2 ([SA07] eq. 9): with the rotations fixed, the deformed
-//! positions minimise the ARAP energy, i.e. solve
+//! positions solve
 //!
 //! ```text
-//! L' U = b(R),   b_j = sum_{f ∋ j} (R_a + R_b + R_c)/3 g_{f, c(j)} = sum_m R_m G_jm
+//! L_s U = b_s(R),   b_j = sum_m R_m G_jm
 //! ```
 //!
-//! (`L'` and `G` from [`crate::stencil`]: the spokes-and-rims energy's own Laplacian and
-//! face-averaged-rotation right-hand side, algorithms.md's system with every half-edge carrying
-//! its edge's weight, so that the step is the exact minimiser of the energy), with the pinned vertices held at
-//! their rest positions. Eliminating them leaves `L_ff U_f = b_f - L_fp V_p`, symmetric positive
+//! (`L_s` and `G` from [`crate::stencil`]: by default the reference's system, the cotangent
+//! Laplacian with the per-face half-cotangent right-hand side; with
+//! [`crate::GlobalSystem::Consistent`] the local energy's own Laplacian `L'`), with the pinned
+//! vertices held at //! their rest positions. Eliminating them leaves `L_ff U_f = b_f - L_fp V_p`, symmetric positive
 //! definite once every connected component has a pinned vertex. The matrix never changes: it
-//! is factored once (faer's sparse Cholesky with AMD ordering, symbolic then numeric) and each
+//! is factored once (faer's supernodal Cholesky, symbolic then numeric, in our ordering) and each
 //! iteration costs one sparse product for `b` (parallel over rows) and one forward/backward
 //! substitution with three right-hand-side columns.
 //!
-//! The substitutions are our own loops over faer's simplicial factor rather than faer's
+//! The substitutions are our own loops over the factor's columns rather than faer's
 //! `solve_in_place`: the three right-hand sides are stored interleaved (`[f64; 3]` per row,
 //! one cache line touched per update instead of three), the factor's row indices are copied
 //! to `u32` and its diagonal inverted once. The ordering (AMD, [`crate::dissection`]) numbers
@@ -42,11 +42,11 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;
-use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
+use faer::sparse::linalg::{SupernodalThreshold, SymbolicSupernodalParams};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Par, Side};
 use rayon::prelude::*;
@@ -184,44 +184,54 @@ impl GlobalSolver {
                 Default::default(),
             )
             .map_err(|e| factorization(&e))?;
-        let SymbolicCholeskyRaw::Simplicial(simplicial) = symbolic.raw() else {
-            return Err(Error::Factorization("expected a simplicial factor".into()));
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
+            return Err(Error::Factorization("expected a supernodal factor".into()));
         };
-        // faer's simplicial factor stores each column's diagonal first (its own solve relies
-        // on it); split it off so the loops below see only the strictly lower part, sorted.
-        let (cp, ri) = (simplicial.col_ptr(), simplicial.row_idx());
+        // Each supernode's values are one dense column-major block: its columns' diagonal
+        // block (lower triangle) on top of the rows of its pattern. Split off the diagonal
+        // and copy the strictly lower part of every column, sorted, for the loops below.
         let s0 = n_a + n_b;
         let mut col_ptr = Vec::with_capacity(nf + 1);
         let mut col_mid = Vec::with_capacity(nf);
-        let mut row_idx = Vec::with_capacity(factor.len() - nf);
-        let mut values = Vec::with_capacity(factor.len() - nf);
+        let mut row_idx = Vec::with_capacity(factor.len().saturating_sub(nf));
+        let mut values = Vec::with_capacity(factor.len().saturating_sub(nf));
         let mut inv_diag = Vec::with_capacity(nf);
         let mut entries: Vec<(usize, f64)> = Vec::new();
         let mut split = true;
         col_ptr.push(0u32);
-        for j in 0..nf {
-            let (a, b) = (cp[j], cp[j + 1]);
-            if b <= a || ri[a] != j || factor[a].is_nan() || factor[a] <= 0.0 {
-                return Err(Error::Factorization(format!(
-                    "column {j} of the factor has no positive diagonal"
-                )));
+        for s in 0..sn.n_supernodes() {
+            let (c0, c1) = (sn.supernode_begin()[s], sn.supernode_end()[s]);
+            let ncols = c1 - c0;
+            let pattern = &sn.row_idx()[sn.col_ptr_for_row_idx()[s]..sn.col_ptr_for_row_idx()[s + 1]];
+            let block = &factor[sn.col_ptr_for_val()[s]..sn.col_ptr_for_val()[s + 1]];
+            let nrows = ncols + pattern.len();
+            for k in 0..ncols {
+                let j = c0 + k;
+                let col = &block[k * nrows..(k + 1) * nrows];
+                let diag = col[k];
+                if diag.is_nan() || diag <= 0.0 {
+                    return Err(Error::Factorization(format!(
+                        "column {j} of the factor has no positive diagonal"
+                    )));
+                }
+                inv_diag.push(1.0 / diag);
+                entries.clear();
+                entries.extend((k + 1..ncols).map(|r| (c0 + r, col[r])));
+                entries.extend(pattern.iter().zip(&col[ncols..]).map(|(&r, &v)| (r, v)));
+                entries.sort_unstable_by_key(|&(r, _)| r);
+                // The dissection's promise: a half's column has rows in its own half or in S.
+                let (lo, hi) = if j < n_a { (0, n_a) } else { (n_a, s0) };
+                if j < s0 && entries.iter().any(|&(r, _)| r < lo || (r >= hi && r < s0)) {
+                    split = false;
+                }
+                let mid = entries.iter().position(|&(r, _)| r >= s0).unwrap_or(entries.len());
+                col_mid.push((row_idx.len() + if j < s0 { mid } else { entries.len() }) as u32);
+                for &(r, v) in &entries {
+                    row_idx.push(r as u32);
+                    values.push(v);
+                }
+                col_ptr.push(row_idx.len() as u32);
             }
-            inv_diag.push(1.0 / factor[a]);
-            entries.clear();
-            entries.extend((a + 1..b).map(|e| (ri[e], factor[e])));
-            entries.sort_unstable_by_key(|&(r, _)| r);
-            // The dissection's promise: a half's column has rows in its own half or in S.
-            let (lo, hi) = if j < n_a { (0, n_a) } else { (n_a, s0) };
-            if j < s0 && entries.iter().any(|&(r, _)| r < lo || (r >= hi && r < s0)) {
-                split = false;
-            }
-            let mid = entries.iter().position(|&(r, _)| r >= s0).unwrap_or(entries.len());
-            col_mid.push((row_idx.len() + if j < s0 { mid } else { entries.len() }) as u32);
-            for &(r, v) in &entries {
-                row_idx.push(r as u32);
-                values.push(v);
-            }
-            col_ptr.push(row_idx.len() as u32);
         }
         // Never expected (whole subtrees never touch each other's rows); if it happens the
         // whole system is solved sequentially as one `S`, which is always correct.
@@ -359,11 +369,14 @@ fn symbolic_of(
         mat.symbolic(),
         Side::Lower,
         SymmetricOrdering::Custom(perm),
-        // Simplicial: for the three-column substitution on mesh Laplacians of 20k-130k rows
-        // it was measured about 30% faster than the supernodal variant (and its AMD factor
-        // is smaller, 0.82M against 1.11M nonzeros on bumpy.obj).
+        // Supernodal, for the numeric factorisation's dense kernels (igea.ply: 0.4 s against
+        // the simplicial 3.4 s), without relaxation, so the supernodes are fundamental and the
+        // factor keeps exactly the simplicial pattern, which the substitution loops walk
+        // column by column (relaxed supernodes store explicit zeros: 1.11M against 0.82M
+        // nonzeros on bumpy.obj, and the substitution was about 30% slower with them).
         CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            supernodal_params: SymbolicSupernodalParams { relax: None },
             ..Default::default()
         },
     )
