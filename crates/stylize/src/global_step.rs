@@ -8,8 +8,8 @@
 //! (`L_s` and `G` from [`crate::stencil`]: by default the reference's system, the cotangent
 //! Laplacian with the per-face half-cotangent right-hand side; with
 //! [`crate::GlobalSystem::Consistent`] the local energy's own Laplacian `L'`), with the pinned
-//! vertices held at //! their rest positions. Eliminating them leaves `L_ff U_f = b_f - L_fp V_p`, symmetric positive
-//! definite once every connected component has a pinned vertex. The matrix never changes: it
+//! vertices held at their rest positions. Eliminating them leaves `L_ff U_f = b_f - L_fp V_p`,
+//! symmetric positive definite once every connected component has a pinned vertex. The matrix never changes: it
 //! is factored once (faer's supernodal Cholesky, symbolic then numeric, in our ordering) and each
 //! iteration costs one sparse product for `b` (parallel over rows) and one forward/backward
 //! substitution with three right-hand-side columns.
