@@ -94,10 +94,12 @@ impl Stencil {
         let clamp = |w: f64| if nonnegative_weights { w.max(0.0) } else { w };
         for (fi, f) in mesh.faces().iter().enumerate() {
             let v = f.map(|x| pos[x as usize]);
+            // The face's nine entries (pairs of corners), looked up once.
+            let at: [[usize; 3]; 3] =
+                [0, 1, 2].map(|a| [0, 1, 2].map(|b| entry(f[a] as usize, f[b] as usize)));
             // Each half-edge (c, c1) carries the full cotangent weight of its edge (the local
             // step's and the energy's weights).
-            let w: [f64; 3] =
-                [0, 1, 2].map(|c| clamp(-lap.values[entry(f[c] as usize, f[(c + 1) % 3] as usize)]));
+            let w: [f64; 3] = [0, 1, 2].map(|c| clamp(-lap.values[at[c][(c + 1) % 3]]));
             // The face's own half-cotangent of each half-edge: cot[k] is the angle at corner k,
             // opposite half-edge (k + 1, k + 2).
             let cot = geometry::face_cotangents(mesh, fi);
@@ -108,20 +110,19 @@ impl Stencil {
                 let c1 = (c + 1) % 3;
                 let d: [f64; 3] = [0, 1, 2].map(|k| v[c1][k] - v[c][k]);
                 rest_quadratic += w[c] * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-                let (a, b) = (f[c] as usize, f[c1] as usize);
                 for (lap, weight) in [(&mut lap_half, w[c]), (&mut lap_solve, c_face[c])] {
                     if lap.is_empty() {
                         continue;
                     }
-                    lap[entry(a, b)] -= weight;
-                    lap[entry(b, a)] -= weight;
-                    lap[entry(a, a)] += weight;
-                    lap[entry(b, b)] += weight;
+                    lap[at[c][c1]] -= weight;
+                    lap[at[c1][c]] -= weight;
+                    lap[at[c][c]] += weight;
+                    lap[at[c1][c1]] += weight;
                 }
             }
             for a in 0..3 {
                 for b in 0..3 {
-                    let e = entry(f[a] as usize, f[b] as usize);
+                    let e = at[a][b];
                     for k in 0..3 {
                         p[e][k] += corner[b][k];
                         g[e][k] += corner_solve[a][k] / 3.0;
