@@ -218,7 +218,11 @@ impl GlobalSolver {
                 entries.clear();
                 entries.extend((k + 1..ncols).map(|r| (c0 + r, col[r])));
                 entries.extend(pattern.iter().zip(&col[ncols..]).map(|(&r, &v)| (r, v)));
-                entries.sort_unstable_by_key(|&(r, _)| r);
+                // faer keeps each pattern sorted, below the supernode's own rows; checked, since
+                // the substitution relies on it.
+                if !entries.is_sorted_by_key(|&(r, _)| r) {
+                    entries.sort_unstable_by_key(|&(r, _)| r);
+                }
                 // The dissection's promise: a half's column has rows in its own half or in S.
                 let (lo, hi) = if j < n_a { (0, n_a) } else { (n_a, s0) };
                 if j < s0 && entries.iter().any(|&(r, _)| r < lo || (r >= hi && r < s0)) {
