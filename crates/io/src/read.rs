@@ -13,8 +13,11 @@ use crate::Error;
 /// `O_NONBLOCK` on the Linux targets that use the kernel's generic open flags. std names no
 /// open flags, and the workspace takes no `libc` dependency for one constant; with it, a FIFO
 /// swapped in after the type check opens at once instead of waiting for a writer, and the check
-/// of the opened file then refuses it. Regular files ignore the flag.
-#[cfg(all(
+/// of the opened file then refuses it. Regular files ignore the flag. Elsewhere no flag is
+/// added: the type check before opening still keeps FIFOs out, only not one swapped in between
+/// the check and the open.
+#[cfg(unix)]
+const OPEN_NONBLOCKING: i32 = if cfg!(all(
     target_os = "linux",
     any(
         target_arch = "x86_64",
@@ -26,27 +29,11 @@ use crate::Error;
         target_arch = "powerpc64",
         target_arch = "loongarch64"
     )
-))]
-const OPEN_NONBLOCKING: i32 = 0o4000;
-/// Elsewhere no flag is added; the type check before opening still keeps FIFOs out, only not
-/// one swapped in between the check and the open.
-#[cfg(all(
-    unix,
-    not(all(
-        target_os = "linux",
-        any(
-            target_arch = "x86_64",
-            target_arch = "x86",
-            target_arch = "aarch64",
-            target_arch = "arm",
-            target_arch = "riscv64",
-            target_arch = "s390x",
-            target_arch = "powerpc64",
-            target_arch = "loongarch64"
-        )
-    ))
-))]
-const OPEN_NONBLOCKING: i32 = 0;
+)) {
+    0o4000
+} else {
+    0
+};
 
 /// Reads a whole regular file into memory, refusing anything else.
 ///
