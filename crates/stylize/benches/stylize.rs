@@ -1,11 +1,12 @@
 //! Benchmarks of cubic stylization: `cargo bench -p cubist-stylize [-- [--targets] MESH...]`.
 //!
 //! Prints the rotation fit's cost, then for each mesh (default: spot.obj, bumpy.obj and igea.ply
-//! from `shared/meshes`) the precomputation time, iterations, energy and the per-iteration split
-//! between local and global step.
+//! from `shared/meshes`), on one thread and on two, the precomputation time, iterations, energy
+//! and the per-iteration split between local and global step, beside the authors' program's
+//! measured figures (quoted constants) and the ratios.
 //!
 //! With `--targets` (default mesh: bumpy.obj) it instead compares the cost per outer iteration
-//! of every target polyhedron side by side (issue 7): each target runs a fixed number of outer
+//! of every target polyhedron side by side: each target runs a fixed number of outer
 //! iterations from the rest shape, the targets interleaved over several rounds so that a
 //! passing load on the machine hits them all alike, and the best round of each is reported
 //! with its ratio to the cube.
@@ -69,7 +70,54 @@ fn rotation_fit() {
     println!("fit_rotation_near (warm start 1e-4 rad away): {ns:.0} ns per fit");
 }
 
+/// The authors' program, rebuilt from their code and run serially on this machine (g++ -O3
+/// -march=native): outer iterations, final energy, milliseconds per outer iteration and
+/// seconds of precomputation, where measured. Quoted constants: the program is not part of
+/// the project.
+struct Reference {
+    file: &'static str,
+    iterations: usize,
+    energy: f64,
+    ms_per_iteration: Option<f64>,
+    precompute_s: Option<f64>,
+}
+
+const REFERENCE: &[Reference] = &[
+    Reference {
+        file: "spot.obj",
+        iterations: 127,
+        energy: 0.523821,
+        ms_per_iteration: Some(7.0),
+        precompute_s: None,
+    },
+    Reference {
+        file: "bumpy.obj",
+        iterations: 181,
+        energy: 0.493249,
+        ms_per_iteration: Some(53.5),
+        precompute_s: None,
+    },
+    Reference {
+        file: "igea.ply",
+        iterations: 306,
+        energy: 0.593777,
+        ms_per_iteration: None,
+        precompute_s: Some(3.57),
+    },
+];
+
+/// Stylizes `path` on one thread and then on two, and prints each run's figures beside the
+/// reference's.
 fn mesh(path: &std::path::Path) {
+    for threads in [1, 2] {
+        match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+            Ok(pool) => pool.install(|| mesh_on(path, threads)),
+            Err(e) => println!("cannot start {threads} threads: {e}"),
+        }
+    }
+}
+
+fn mesh_on(path: &std::path::Path, threads: usize) {
     let Ok(raw) = cubist_io_read(path) else {
         println!("{}: not readable, skipped", path.display());
         return;
@@ -93,9 +141,11 @@ fn mesh(path: &std::path::Path) {
     };
     let r = &out.report;
     let it = r.iterations as f64;
+    let name =
+        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
     println!(
-        "{}: {} vertices, precompute {:.0} ms, {} iterations (converged {}), energy {:.5} (arap {:.5}, cubeness {:.5}), run {:.3} s",
-        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into()),
+        "{name} ({threads} thread{}): {} vertices, precompute {:.0} ms, {} iterations (converged {}), energy {:.5} (arap {:.5}, cubeness {:.5}), run {:.3} s",
+        if threads == 1 { "" } else { "s" },
         m.n_vertices(),
         pre * 1e3,
         r.iterations,
@@ -112,6 +162,23 @@ fn mesh(path: &std::path::Path) {
         r.seconds.global * 1e3 / it,
         r.admm_iterations_mean,
     );
+    if let Some(rf) = REFERENCE.iter().find(|rf| rf.file == name) {
+        let per_it = (r.seconds.local + r.seconds.global) * 1e3 / it;
+        let mut line = format!(
+            "    reference: {} iterations ({:+.1} %), energy {:.6} ({:+.2} %)",
+            rf.iterations,
+            100.0 * (r.iterations as f64 / rf.iterations as f64 - 1.0),
+            rf.energy,
+            100.0 * (r.energy / rf.energy - 1.0)
+        );
+        if let Some(ms) = rf.ms_per_iteration {
+            line.push_str(&format!(", {ms:.1} ms per iteration ({:.1}x faster)", ms / per_it));
+        }
+        if let Some(p) = rf.precompute_s {
+            line.push_str(&format!(", precompute {p:.2} s ({:.1}x faster)", p / pre));
+        }
+        println!("{line}");
+    }
 }
 
 /// Outer iterations per timed run and interleaved rounds of [`targets`]: 40 iterations cover
