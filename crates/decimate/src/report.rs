@@ -73,6 +73,16 @@ impl Report {
         self.target_faces > 0 && self.input_faces <= self.target_faces
     }
 
+    /// [`Report::shortfall`], with the weld that fixes it when `input` (the mesh decimated)
+    /// looks like a triangle soup or a surface split along seams.
+    pub fn shortfall_on(&self, input: &cubist_mesh::TriMesh) -> Option<String> {
+        let shortfall = self.shortfall()?;
+        Some(match cubist_mesh::Seams::find(input).filter(cubist_mesh::Seams::should_weld) {
+            Some(seams) => format!("{shortfall}; the input {}", seams.advice()),
+            None => shortfall,
+        })
+    }
+
     /// Why the decimation stopped above its target and what to do, in one sentence; `None`
     /// when it reached it. The guard that refused most candidates names the cause.
     pub fn shortfall(&self) -> Option<String> {

@@ -77,19 +77,85 @@ impl CsrMatrix {
 
 /// The cotangent Laplacian of `mesh` (positive semi-definite convention, see the module doc).
 pub fn cotan_laplacian(mesh: &TriMesh) -> CsrMatrix {
-    let mut t = Vec::with_capacity(mesh.n_faces() * 12);
-    for (fi, f) in mesh.faces().iter().enumerate() {
+    cotan_laplacian_with_face_entries(mesh).0
+}
+
+/// [`cotan_laplacian`], and for each face where its nine pairs of corners sit in the matrix:
+/// `entries[f][a][b]` indexes `cols` and `values` at (corner `a`, corner `b`), so callers that
+/// assemble more operators on the same pattern need no lookups of their own.
+///
+/// The pattern comes from a counting sort of every face's corner pairs by row and a sort of
+/// each short row, not a sort of twelve triplets per face (most of the cost on the 1M-face
+/// scan); each entry sums its faces' terms in face order, as the triplet assembly did.
+pub fn cotan_laplacian_with_face_entries(mesh: &TriMesh) -> (CsrMatrix, Vec<[[u32; 3]; 3]>) {
+    let n = mesh.n_vertices();
+    let (offsets, cols) = one_ring_pattern(mesh);
+    let entry = |r: usize, c: usize| -> u32 {
+        let range = offsets[r]..offsets[r + 1];
+        match cols[range.clone()].binary_search(&(c as u32)) {
+            Ok(k) => (range.start + k) as u32,
+            // Every pair of corners of a face is in the pattern by construction.
+            Err(_) => unreachable!("pair ({r}, {c}) of a face is not in the pattern"),
+        }
+    };
+    let at: Vec<[[u32; 3]; 3]> = mesh
+        .faces()
+        .iter()
+        .map(|f| [0, 1, 2].map(|a| [0, 1, 2].map(|b| entry(f[a] as usize, f[b] as usize))))
+        .collect();
+    let mut values = vec![0.0; cols.len()];
+    for (fi, at) in at.iter().enumerate() {
         let cot = geometry::face_cotangents(mesh, fi);
         for k in 0..3 {
-            let (i, j) = (f[(k + 1) % 3], f[(k + 2) % 3]);
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
             let w = 0.5 * cot[k];
-            t.push((i, j, -w));
-            t.push((j, i, -w));
-            t.push((i, i, w));
-            t.push((j, j, w));
+            values[at[i][j] as usize] -= w;
+            values[at[j][i] as usize] -= w;
+            values[at[i][i] as usize] += w;
+            values[at[j][j] as usize] += w;
         }
     }
-    CsrMatrix::from_triplets(mesh.n_vertices(), t)
+    (CsrMatrix { n, offsets, cols, values }, at)
+}
+
+/// The rows of the one-ring pattern: each vertex's neighbours and itself, columns sorted.
+fn one_ring_pattern(mesh: &TriMesh) -> (Vec<usize>, Vec<u32>) {
+    let n = mesh.n_vertices();
+    let mut start = vec![0usize; n + 1];
+    for f in mesh.faces() {
+        for &a in f {
+            start[a as usize + 1] += 3;
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut pairs = vec![0u32; start[n]];
+    for f in mesh.faces() {
+        for &a in f {
+            for &b in f {
+                pairs[fill[a as usize]] = b;
+                fill[a as usize] += 1;
+            }
+        }
+    }
+    let mut offsets = Vec::with_capacity(n + 1);
+    let mut cols = Vec::with_capacity(pairs.len() / 2 + n);
+    offsets.push(0);
+    for i in 0..n {
+        let row = &mut pairs[start[i]..start[i + 1]];
+        row.sort_unstable();
+        let mut last = None;
+        for &c in row.iter() {
+            if last != Some(c) {
+                cols.push(c);
+                last = Some(c);
+            }
+        }
+        offsets.push(cols.len());
+    }
+    (offsets, cols)
 }
 
 #[cfg(test)]

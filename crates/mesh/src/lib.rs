@@ -35,7 +35,7 @@ mod trimesh;
 pub use clean::{CleanParams, CleanReport, Cleaned, Seams, Weld, clean};
 pub use connectivity::{Edges, VertexFaces};
 pub use error::Error;
-pub use laplacian::{CsrMatrix, cotan_laplacian};
+pub use laplacian::{CsrMatrix, cotan_laplacian, cotan_laplacian_with_face_entries};
 pub use normalize::Normalization;
 pub use topology::{Components, Topology};
 pub use trimesh::TriMesh;

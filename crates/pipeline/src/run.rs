@@ -32,7 +32,7 @@ pub struct RunOptions {
 pub trait Observer {
     /// A stage starts; `computing` is false when it is read from the cache.
     fn stage_started(&mut self, _stage: Stage, _computing: bool) {}
-    /// Progress within a computing stage: `done` of `total` steps (bytes for the load stage).
+    /// Progress within a computing stage: `done` of `total` steps.
     fn progress(&mut self, _stage: Stage, _done: u64, _total: u64) {}
     /// An outer iteration of the stylize stage ended; it stops once `reldV` is below
     /// `tolerance`, so that is its measure of progress, not a count.
@@ -317,14 +317,7 @@ impl Exec<'_> {
     fn compute(&mut self, stage: Stage) -> Result<Artifact, Error> {
         let spec = &self.config.spec;
         match stage {
-            Stage::Load => {
-                let a = stages::load(&self.config.input_path());
-                if let Ok(Artifact::Loaded(_)) = &a {
-                    let bytes = std::fs::metadata(self.config.input_path()).map_or(0, |m| m.len());
-                    self.observer.progress(Stage::Load, bytes, bytes);
-                }
-                a
-            }
+            Stage::Load => stages::load(&self.config.input_path()),
             Stage::Clean => stages::clean(spec, self.dep(Stage::Load)?),
             Stage::Decimate => {
                 let Some(cleaned) = self.memo[Stage::Clean.index()].as_ref() else {

@@ -289,13 +289,8 @@ pub fn decimate(
     let d = cubist_decimate::decimate(mesh, &decimate_params(spec), progress)
         .map_err(|e| Error::Stage { stage: Stage::Decimate, message: e.to_string() })?;
     let mut report = to_json(&d.report);
-    if let Some(shortfall) = d.report.shortfall() {
-        let advice = cubist_mesh::Seams::find(mesh).filter(cubist_mesh::Seams::should_weld);
-        let text = match advice {
-            Some(seams) => format!("{shortfall}; the input {}", seams.advice()),
-            None => shortfall,
-        };
-        report["warnings"] = serde_json::json!([text]);
+    if let Some(shortfall) = d.report.shortfall_on(mesh) {
+        report["warnings"] = serde_json::json!([shortfall]);
     }
     if d.report.kept_input() {
         report["note"] = serde_json::json!(format!(

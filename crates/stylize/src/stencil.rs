@@ -34,7 +34,7 @@
 //! semi-definite on every mesh) and `b_s` is built like `b` from corner vectors weighted by
 //! `c_{f,e}`.
 
-use cubist_mesh::{TriMesh, geometry};
+use cubist_mesh::{TriMesh, cotan_laplacian_with_face_entries, geometry};
 
 use crate::GlobalSystem;
 
@@ -65,36 +65,11 @@ impl Stencil {
     /// Builds the operators for `mesh` (the rest mesh in the normalised frame).
     pub fn new(mesh: &TriMesh, nonnegative_weights: bool, system: GlobalSystem) -> Self {
         let consistent = system == GlobalSystem::Consistent;
-        let (offsets, cols) = one_ring_pattern(mesh);
-        let nnz = cols.len();
-        let entry = |r: usize, c: usize| -> u32 {
-            let range = offsets[r] as usize..offsets[r + 1] as usize;
-            match cols[range.clone()].binary_search(&(c as u32)) {
-                Ok(k) => (range.start + k) as u32,
-                // Every pair of corners of a face is in the pattern by construction.
-                Err(_) => unreachable!("pair ({r}, {c}) of a face is not in the pattern"),
-            }
-        };
-        // Each face's nine entries (pairs of corners), looked up once for both passes.
-        let at: Vec<[[u32; 3]; 3]> = mesh
-            .faces()
-            .iter()
-            .map(|f| [0, 1, 2].map(|a| [0, 1, 2].map(|b| entry(f[a] as usize, f[b] as usize))))
-            .collect();
-        // The cotangent Laplacian, `L[i][j] = -w_ij`: the full weights need both faces of an
-        // edge, so they are summed before the faces are visited again.
-        let mut cot_lap = vec![0.0; nnz];
-        for (fi, at) in at.iter().enumerate() {
-            let cot = geometry::face_cotangents(mesh, fi);
-            for k in 0..3 {
-                let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-                let w = 0.5 * cot[k];
-                cot_lap[at[i][j] as usize] -= w;
-                cot_lap[at[j][i] as usize] -= w;
-                cot_lap[at[i][i] as usize] += w;
-                cot_lap[at[j][j] as usize] += w;
-            }
-        }
+        // The full cotangent weights need both faces of an edge, so the Laplacian (with each
+        // face's nine entries) is built before the faces are visited again.
+        let (lap, at) = cotan_laplacian_with_face_entries(mesh);
+        let nnz = lap.nnz();
+        let offsets: Vec<u32> = lap.offsets.iter().map(|&o| o as u32).collect();
         let n = mesh.n_vertices();
         let mut p = vec![[0.0; 3]; nnz];
         let mut g = vec![[0.0; 3]; nnz];
@@ -117,7 +92,7 @@ impl Stencil {
             let at = at.map(|row| row.map(|e| e as usize));
             // Each half-edge (c, c1) carries the full cotangent weight of its edge (the local
             // step's and the energy's weights).
-            let w: [f64; 3] = [0, 1, 2].map(|c| clamp(-cot_lap[at[c][(c + 1) % 3]]));
+            let w: [f64; 3] = [0, 1, 2].map(|c| clamp(-lap.values[at[c][(c + 1) % 3]]));
             // The face's own half-cotangent of each half-edge: cot[k] is the angle at corner k,
             // opposite half-edge (k + 1, k + 2).
             let cot = geometry::face_cotangents(mesh, fi);
@@ -152,7 +127,7 @@ impl Stencil {
             lap_solve = lap_half.clone();
         }
         debug_assert_eq!(offsets.len(), n + 1);
-        Self { offsets, cols, p, g, lap: lap_half, lap_solve, consistent, rest_quadratic }
+        Self { offsets, cols: lap.cols, p, g, lap: lap_half, lap_solve, consistent, rest_quadratic }
     }
 
     /// The entry range of row `i`.
@@ -181,48 +156,4 @@ impl Stencil {
         }
         s
     }
-}
-
-/// The rows of the one-ring pattern (each vertex's neighbours and itself, columns sorted),
-/// by a counting sort of every face's nine corner pairs by row, then a sort of each short
-/// row: the matrix's own triplet sort over twelve entries per face was most of the stencil's
-/// cost on the 1M-face scan.
-fn one_ring_pattern(mesh: &TriMesh) -> (Vec<u32>, Vec<u32>) {
-    let n = mesh.n_vertices();
-    let mut start = vec![0u32; n + 1];
-    for f in mesh.faces() {
-        for &a in f {
-            start[a as usize + 1] += 3;
-        }
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut pairs = vec![0u32; start[n] as usize];
-    for f in mesh.faces() {
-        for &a in f {
-            for &b in f {
-                let c = &mut fill[a as usize];
-                pairs[*c as usize] = b;
-                *c += 1;
-            }
-        }
-    }
-    let mut offsets = Vec::with_capacity(n + 1);
-    let mut cols = Vec::with_capacity(pairs.len() / 2 + n);
-    offsets.push(0u32);
-    for i in 0..n {
-        let row = &mut pairs[start[i] as usize..start[i + 1] as usize];
-        row.sort_unstable();
-        let mut last = None;
-        for &c in row.iter() {
-            if last != Some(c) {
-                cols.push(c);
-                last = Some(c);
-            }
-        }
-        offsets.push(cols.len() as u32);
-    }
-    (offsets, cols)
 }

@@ -85,13 +85,8 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     bar.finish();
     let seconds = started.elapsed().as_secs_f64();
     let r = &out.report;
-    let mut warnings = Vec::new();
-    if let Some(shortfall) = r.shortfall() {
-        warnings.push(match cubist_mesh::Seams::find(&mesh).filter(cubist_mesh::Seams::should_weld) {
-            Some(seams) => format!("{}: {shortfall}; the input {}", args.input.display(), seams.advice()),
-            None => format!("{}: {shortfall}", args.input.display()),
-        });
-    }
+    let warnings: Vec<String> =
+        r.shortfall_on(&mesh).map(|s| format!("{}: {s}", args.input.display())).into_iter().collect();
     for w in &warnings {
         ctx.warn(w);
     }

@@ -68,13 +68,9 @@ impl Observer for Bars<'_> {
         self.bar = Some(self.ctx.bar(stage.name()));
     }
 
-    fn progress(&mut self, stage: Stage, done: u64, total: u64) {
+    fn progress(&mut self, _stage: Stage, done: u64, total: u64) {
         if let Some(b) = &mut self.bar {
-            if stage == Stage::Load {
-                b.set(done, None, || format!("{:.1} MiB read", done as f64 / (1024.0 * 1024.0)));
-            } else {
-                b.set(done, Some(total), String::new);
-            }
+            b.set(done, Some(total), String::new);
         }
     }
 
