@@ -13,7 +13,7 @@ fi
 
 cargo build --release --locked -p cubist-decimate --example decimate_file
 
-out=$(.venv/bin/python scripts/compare_decimation.py --case data/pebble.ply:2000)
+out=$(.venv/bin/python scripts/compare_decimation.py --case data/creature.ply:2000)
 echo "$out"
 for method in cubist fast-simplification pymeshlab; do
     if ! grep -qE "^ +$method +[0-9]" <<<"$out"; then
@@ -29,11 +29,11 @@ fi
 # same numbers (MeshLab's sampler is process-wide; see meshmetrics.py).
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-target/release/examples/decimate_file data/pebble.ply "$tmp/pebble-500.ply" --faces 500 >/dev/null
-(cd scripts && ../.venv/bin/python - "$tmp/pebble-500.ply" <<'PY'
+target/release/examples/decimate_file data/creature.ply "$tmp/creature-500.ply" --faces 500 >/dev/null
+(cd scripts && ../.venv/bin/python - "$tmp/creature-500.ply" <<'PY'
 import sys
 from meshmetrics import hausdorff_both_ways
-first, second = (hausdorff_both_ways("../data/pebble.ply", sys.argv[1], 20000) for _ in range(2))
+first, second = (hausdorff_both_ways("../data/creature.ply", sys.argv[1], 20000) for _ in range(2))
 assert first == second, f"the same pair measured {first} and then {second}"
 assert all(mean > 0 and peak >= mean for mean, peak in first), first
 PY

@@ -46,7 +46,7 @@ fn info_json_reports_the_stored_counts_of_the_shared_meshes() {
 
 #[test]
 fn info_on_the_shipped_demo_mesh() {
-    let demo = common::root().join("data/pebble.ply");
+    let demo = common::root().join("data/creature.ply");
     let j = info_json(demo.to_str().unwrap());
     assert_eq!(j["faces"], 20480);
     assert_eq!(j["genus"], 0);
@@ -80,7 +80,7 @@ fn convert_round_trips_between_formats_and_cleans_on_request() {
 
 #[test]
 fn convert_welds_an_stl_soup_back_into_a_closed_surface() {
-    let demo = common::root().join("data/pebble.ply");
+    let demo = common::root().join("data/creature.ply");
     let dir = tempfile::tempdir().unwrap();
     let stl = dir.path().join("pebble.stl");
     let welded = dir.path().join("pebble.ply");

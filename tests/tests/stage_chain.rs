@@ -10,7 +10,7 @@ use common::{root, run, stderr};
 fn chain(lambda: &str) -> (cubist_mesh::TriMesh, cubist_mesh::TriMesh) {
     let dir = tempfile::tempdir().unwrap();
     let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
-    let demo = root().join("data/pebble.ply");
+    let demo = root().join("data/creature.ply");
     let o = run(&[
         "decimate",
         demo.to_str().unwrap(),
@@ -68,7 +68,7 @@ fn the_chain_keeps_the_input_faces_and_lambda_zero_gives_the_input_back() {
 fn upsample_rejects_a_corrupted_history_with_a_message() {
     let dir = tempfile::tempdir().unwrap();
     let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
-    let demo = root().join("data/pebble.ply");
+    let demo = root().join("data/creature.ply");
     assert!(
         run(&[
             "decimate",

@@ -44,6 +44,19 @@ pub fn face_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
     (0..mesh.n_faces()).map(|fi| normalized(face_area_vector(mesh, fi)).unwrap_or([0.0; 3])).collect()
 }
 
+/// For each coordinate axis, the share of the surface area whose face normal lies within
+/// `degrees` of that axis (either sign): the measure of how cubic a result is, since a cube
+/// puts a third of its area on each axis and a sphere almost none.
+pub fn axis_aligned_area_share(mesh: &TriMesh, degrees: f64) -> [f64; 3] {
+    let (normals, areas) = (face_normals(mesh), face_areas(mesh));
+    let total: f64 = areas.iter().sum();
+    let cos = degrees.to_radians().cos();
+    [0, 1, 2].map(|k| {
+        let near: f64 = normals.iter().zip(&areas).filter(|(n, _)| n[k].abs() > cos).map(|(_, a)| a).sum();
+        if total > 0.0 { near / total } else { 0.0 }
+    })
+}
+
 /// Area-weighted unit vertex normals: the normalised sum of the incident faces' area vectors
 /// (the `n_i` of \[LJ19\] eq. 1). A vertex with no faces or cancelling faces gets `[0, 0, 0]`.
 pub fn vertex_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {

@@ -1,7 +1,7 @@
 //! Procedural meshes: exact, closed-form shapes for tests, benchmarks and the demo in `data/`.
 
 use crate::TriMesh;
-use crate::math::{normalized, scale};
+use crate::math::{dot, norm, normalized, scale};
 
 fn build(positions: Vec<[f64; 3]>, faces: Vec<[u32; 3]>) -> TriMesh {
     // The generators below only produce finite positions and in-range indices.
@@ -197,6 +197,39 @@ pub fn pebble(subdivisions: usize) -> TriMesh {
     build(positions, faces)
 }
 
+/// The demo "creature": a four-legged animal with a head, ears and a tail, made from an
+/// icosphere with `subdivisions` levels by pushing each vertex out along its direction by a
+/// sum of smooth bumps (one per limb) over an ellipsoidal body. It is star-shaped by
+/// construction, so it is always a closed genus-0 manifold, and its limbs, saddles and round
+/// body show what cubic stylization does to a real shape. `subdivisions = 5` gives the
+/// 20,480-face mesh shipped as `data/creature.ply`.
+pub fn creature(subdivisions: usize) -> TriMesh {
+    // (direction, height, width): a bump `height * exp((d . c - 1) / width)` on the unit sphere.
+    const LIMBS: [([f64; 3], f64, f64); 8] = [
+        ([0.6, -1.0, 0.6], 0.4, 0.025),
+        ([0.6, -1.0, -0.6], 0.4, 0.025),
+        ([-0.6, -1.0, 0.6], 0.4, 0.025),
+        ([-0.6, -1.0, -0.6], 0.4, 0.025),
+        ([1.0, 0.5, 0.0], 0.4, 0.2),
+        ([0.6, 1.0, 0.35], 0.25, 0.01),
+        ([0.6, 1.0, -0.35], 0.25, 0.01),
+        ([-1.0, 0.4, 0.0], 0.35, 0.008),
+    ];
+    let limbs = LIMBS.map(|(c, h, w)| (scale(c, 1.0 / norm(c)), h, w));
+    let sphere = icosphere(subdivisions);
+    let positions = sphere
+        .positions()
+        .iter()
+        .map(|&d| {
+            let bumps: f64 = limbs.iter().map(|&(c, h, w)| h * ((dot(d, c) - 1.0) / w).exp()).sum();
+            let r = 1.0 + bumps + 0.03 * (5.0 * d[0] + 3.0 * d[2]).sin() * (4.0 * d[1]).cos();
+            [0.85 * r * d[0], 0.9 * r * d[1], 0.9 * r * d[2]]
+        })
+        .collect();
+    let (_, faces) = sphere.into_parts();
+    build(positions, faces)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -204,9 +237,14 @@ mod tests {
 
     #[test]
     fn shapes_are_closed_manifolds_of_the_right_genus() {
-        for (m, genus) in
-            [(octahedron(), 0), (cube(3), 0), (icosphere(2), 0), (torus(9, 6, 2.0, 0.5), 1), (pebble(2), 0)]
-        {
+        for (m, genus) in [
+            (octahedron(), 0),
+            (cube(3), 0),
+            (icosphere(2), 0),
+            (torus(9, 6, 2.0, 0.5), 1),
+            (pebble(2), 0),
+            (creature(3), 0),
+        ] {
             let t = Topology::new(&m);
             assert_eq!(t.boundary_edges, 0);
             assert_eq!(t.non_manifold_edges + t.non_manifold_vertices, 0);

@@ -47,7 +47,7 @@ fn every_config_parses_and_validates() {
 fn reference_config_is_the_defaults() {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/reference.toml");
     let reference = Config::load(&p, &[]).unwrap().spec;
-    let minimal = Config::from_text("[input]\npath = \"../data/pebble.ply\"\n", &p, &[]).unwrap().spec;
+    let minimal = Config::from_text("[input]\npath = \"../data/creature.ply\"\n", &p, &[]).unwrap().spec;
     assert_eq!(reference.output, minimal.output);
     assert_eq!(reference.cache, minimal.cache);
     assert_eq!(reference.clean, minimal.clean);
