@@ -84,23 +84,23 @@ fn st(v: &[&str]) -> Vec<String> {
 fn cache_hits_and_misses_follow_the_parameters_and_the_input() {
     let job = Job::new();
     let r = job.run_ok(&[]);
-    assert_eq!(statuses(&r), st(&["miss", "miss", "miss", "miss", "miss", "uncached"]));
+    assert_eq!(statuses(&r), st(&["miss", "miss", "miss", "miss", "miss", "skipped", "uncached"]));
     let stages = r["stages"].as_array().unwrap();
     assert_eq!(stages[0]["counts"]["faces_out"], 1280);
     assert!(stages[2]["counts"]["faces_out"].as_u64().unwrap() <= 300);
-    assert_eq!(stages[5]["counts"]["faces_out"], 1280);
+    assert_eq!(stages[6]["counts"]["faces_out"], 1280);
     assert!(stages[3]["counts"]["iterations"].as_u64().unwrap() >= 1);
     assert!(stages[3]["counts"]["energy"].as_f64().is_some());
     let first = job.output_bytes();
 
     // Identical: only the last cached stage is read, and the output is rewritten identically.
     let r = job.run_ok(&[]);
-    assert_eq!(statuses(&r), st(&["skipped", "skipped", "skipped", "skipped", "hit", "uncached"]));
+    assert_eq!(statuses(&r), st(&["skipped", "skipped", "skipped", "skipped", "hit", "skipped", "uncached"]));
     assert_eq!(job.output_bytes(), first);
 
     // Only lambda changed: load, clean and decimate are reused.
     let r = job.run_ok(&["--set", "stylize.lambda=0.4"]);
-    assert_eq!(statuses(&r), st(&["skipped", "skipped", "hit", "miss", "miss", "uncached"]));
+    assert_eq!(statuses(&r), st(&["skipped", "skipped", "hit", "miss", "miss", "skipped", "uncached"]));
     assert_ne!(job.output_bytes(), first);
     // Back to 0.2: everything is still cached.
     let r = job.run_ok(&[]);
@@ -109,7 +109,7 @@ fn cache_hits_and_misses_follow_the_parameters_and_the_input() {
 
     // Decimation changed: clean is reused, everything after it recomputed.
     let r = job.run_ok(&["--set", "decimate.target_faces=200"]);
-    assert_eq!(statuses(&r), st(&["skipped", "hit", "miss", "miss", "miss", "uncached"]));
+    assert_eq!(statuses(&r), st(&["skipped", "hit", "miss", "miss", "miss", "skipped", "uncached"]));
 
     // New input contents under the same name: everything is recomputed.
     let mut mesh = cubist_mesh::shapes::pebble(3);
@@ -117,11 +117,43 @@ fn cache_hits_and_misses_follow_the_parameters_and_the_input() {
     mesh = mesh.with_positions(p).unwrap();
     cubist_io::write_mesh(&job.path("scan.ply"), &mesh, &Default::default()).unwrap();
     let r = job.run_ok(&[]);
-    assert_eq!(statuses(&r), st(&["miss", "miss", "miss", "miss", "miss", "uncached"]));
+    assert_eq!(statuses(&r), st(&["miss", "miss", "miss", "miss", "miss", "skipped", "uncached"]));
 
     // --force recomputes with the cache full.
     let r = job.run_ok(&["--force"]);
-    assert_eq!(statuses(&r), st(&["forced", "forced", "forced", "forced", "forced", "uncached"]));
+    assert_eq!(statuses(&r), st(&["forced", "forced", "forced", "forced", "forced", "skipped", "uncached"]));
+}
+
+/// The refinement is a stage of its own: off, it is skipped and costs nothing; on, it runs on
+/// the upsampled mesh, changes the result, and a change of its parameters recomputes it alone.
+#[test]
+fn refine_is_its_own_cached_stage() {
+    let job = Job::new();
+    let plain = {
+        job.run_ok(&[]);
+        job.output_bytes()
+    };
+    // Its inputs: the upsampled positions and the cleaned input as the rest shape.
+    let r = job.run_ok(&["--set", "refine.iterations=3"]);
+    assert_eq!(statuses(&r), st(&["skipped", "hit", "skipped", "skipped", "hit", "miss", "uncached"]));
+    let refine = &r["stages"][5];
+    assert_eq!(refine["counts"]["faces_in"], 1280);
+    assert_eq!(refine["counts"]["faces_out"], 1280);
+    assert!((1..=3).contains(&refine["counts"]["iterations"].as_u64().unwrap()), "{refine}");
+    let refined = job.output_bytes();
+    assert_ne!(refined, plain);
+    // Cached like the others, and a new tolerance recomputes only the refinement.
+    let r = job.run_ok(&["--set", "refine.iterations=3"]);
+    assert_eq!(statuses(&r), st(&["skipped", "skipped", "skipped", "skipped", "skipped", "hit", "uncached"]));
+    assert_eq!(job.output_bytes(), refined);
+    let r = job.run_ok(&["--set", "refine.iterations=3", "--set", "refine.tolerance=1e-2"]);
+    assert_eq!(statuses(&r)[4..], st(&["hit", "miss", "uncached"]));
+    // Off again: the unrefined output, from the upsample stage's entry.
+    job.run_ok(&[]);
+    assert_eq!(job.output_bytes(), plain);
+    let (out, _) = job.run(&["--set", "refine.tolerance=0"]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("refine.tolerance"), "{}", stderr(&out));
 }
 
 #[test]
@@ -133,11 +165,11 @@ fn from_and_until() {
     assert!(err.contains("--from stylize needs the cached output of the decimate stage"), "{err}");
 
     let r = job.run_ok(&["--until", "decimate"]);
-    assert_eq!(statuses(&r), st(&["miss", "miss", "miss", "skipped", "skipped", "skipped"]));
+    assert_eq!(statuses(&r), st(&["miss", "miss", "miss", "skipped", "skipped", "skipped", "skipped"]));
     assert!(!job.path("out/scan-cubic.ply").exists());
 
     let r = job.run_ok(&["--from", "stylize"]);
-    assert_eq!(statuses(&r), st(&["skipped", "skipped", "hit", "forced", "forced", "uncached"]));
+    assert_eq!(statuses(&r), st(&["skipped", "skipped", "hit", "forced", "forced", "skipped", "uncached"]));
     let a = job.output_bytes();
     let r = job.run_ok(&["--from", "write"]);
     assert_eq!(statuses(&r)[4], "hit");
@@ -350,8 +382,8 @@ fn study_writes_csv_json_and_svg() {
         header.starts_with("pass,repeat,combination,decimate.target_faces,stylize.lambda,stage,cache"),
         "{header}"
     );
-    // 2 kinds x 2 repeats x 4 combinations x (6 stages + total).
-    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 4 * 7);
+    // 2 kinds x 2 repeats x 4 combinations x (7 stages + total).
+    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 4 * 8);
     // Within a cold pass, the second lambda reuses the decimation of the first.
     assert!(csv.lines().any(|l| l.starts_with("cold,0,1,200,0.3,decimate,hit")), "{csv}");
     assert!(csv.lines().any(|l| l.starts_with("cold,1,0,200,0.1,decimate,miss")), "{csv}");
@@ -361,7 +393,7 @@ fn study_writes_csv_json_and_svg() {
             .all(|l| l.contains(",hit,"))
     );
     let json: Value = serde_json::from_slice(&fs::read(job.path("results/study.json")).unwrap()).unwrap();
-    assert_eq!(json["summary"].as_array().unwrap().len(), 4 * 7);
+    assert_eq!(json["summary"].as_array().unwrap().len(), 4 * 8);
     let svg = fs::read_to_string(job.path("results/study.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("polyline") && svg.contains("decimate (cold)"), "{svg}");
     // The base config's own cache is untouched.
@@ -393,7 +425,10 @@ fn the_report_preview_shows_input_and_result_side_by_side() {
     // and draws it identically.
     fs::remove_file(&preview).unwrap();
     let report = job.run_ok(&[]);
-    assert_eq!(statuses(&report), st(&["skipped", "hit", "skipped", "skipped", "hit", "uncached"]));
+    assert_eq!(
+        statuses(&report),
+        st(&["skipped", "hit", "skipped", "skipped", "hit", "skipped", "uncached"])
+    );
     assert_eq!(fs::read(&preview).unwrap(), first);
 
     // --until stops before the write stage: no preview, none reported.

@@ -108,7 +108,8 @@ pub fn run(config: &Config, options: &RunOptions, observer: &mut dyn Observer) -
     };
     if let Some(ik) = input_key {
         for stage in Stage::ALL {
-            let deps: Vec<Key> = stage.deps().iter().filter_map(|d| exec.keys[d.index()]).collect();
+            let deps: Vec<Key> =
+                config.spec.deps(stage).iter().filter_map(|d| exec.keys[d.index()]).collect();
             let params = stages::params_bytes(stage, &config.spec);
             exec.keys[stage.index()] = Some(stage_key(stage, &ik, &params, &deps));
         }
@@ -219,6 +220,13 @@ impl Exec<'_> {
         if self.memo[stage.index()].is_some() {
             return Ok(());
         }
+        if !self.config.spec.runs(stage) {
+            // Nothing to compute or cache; what reads it reads its inputs instead.
+            for dep in self.config.spec.deps(stage) {
+                self.ensure(dep)?;
+            }
+            return Ok(());
+        }
         let key = self.key(stage);
         let forced = self.options.force || self.options.from.is_some_and(|f| stage >= f);
         let must_be_cached = self.options.from.is_some_and(|f| stage < f);
@@ -267,7 +275,8 @@ impl Exec<'_> {
             return Err(self.not_cached(stage, what));
         }
 
-        for &dep in stage.deps() {
+        let deps = self.config.spec.deps(stage);
+        for &dep in &deps {
             self.ensure(dep)?;
         }
         self.observer.stage_started(stage, true);
@@ -275,15 +284,13 @@ impl Exec<'_> {
         let mut artifact = self.compute(stage)?;
         // A stage carries its inputs' warnings too, so a later run that reads only this
         // stage from the cache still reports them.
-        let inherited: Vec<String> = stage
-            .deps()
+        let inherited: Vec<String> = deps
             .iter()
             .filter_map(|d| self.reports[d.index()].as_ref())
             .flat_map(|r| stages::warnings(&r.detail))
             .collect();
         stages::settle_warnings(&mut artifact, stage, inherited);
-        let faces_in =
-            stage.deps().first().and_then(|d| self.memo[d.index()].as_ref()).and_then(stages::faces_of);
+        let faces_in = deps.first().and_then(|d| self.memo[d.index()].as_ref()).and_then(stages::faces_of);
         let counts = stages::counts(&artifact, faces_in);
         if stage.is_cached() && self.cache_enabled {
             let payload = stages::encode(&artifact, &counts);
@@ -353,13 +360,24 @@ impl Exec<'_> {
                     observer.progress(Stage::Upsample, done as u64, total as u64)
                 })
             }
+            Stage::Refine => {
+                let (Some(upsampled), Some(cleaned)) =
+                    (self.memo[Stage::Upsample.index()].as_ref(), self.memo[Stage::Clean.index()].as_ref())
+                else {
+                    return Err(missing(Stage::Refine));
+                };
+                let observer = &mut *self.observer;
+                stages::refine_stage(spec, upsampled, cleaned, &mut |info| {
+                    observer.iteration(info, spec.refine.tolerance)
+                })
+            }
             Stage::Write => {
                 if self.config.spec.report.preview.is_some() {
                     // The preview's "before": the cleaned input (from the cache when this run
                     // did not need it).
                     self.ensure(Stage::Clean)?;
                 }
-                let mesh = stages::result_mesh(self.dep(Stage::Upsample)?)?;
+                let mesh = stages::result_mesh(self.dep(spec.deps(Stage::Write)[0])?)?;
                 let written = stages::write(spec, &self.config.output_path(), mesh)?;
                 if let Some(preview) = &self.config.spec.report.preview {
                     let Some(Artifact::Cleaned { mesh: before, .. }) =

@@ -6,6 +6,7 @@
 
 use std::path::PathBuf;
 
+use crate::Stage;
 use serde::{Deserialize, Serialize};
 
 /// A whole pipeline: where the scan comes from, where the result goes, and each stage's
@@ -39,6 +40,9 @@ pub struct Spec {
     /// Upsampling of the stylized coarse mesh back to the full scan.
     #[serde(default)]
     pub upsample: UpsampleSpec,
+    /// The optional full-resolution refinement of the upsampled result.
+    #[serde(default)]
+    pub refine: RefineSpec,
     /// The run report.
     #[serde(default)]
     pub report: ReportSpec,
@@ -201,23 +205,12 @@ pub struct UpsampleSpec {
     /// or `"refit"` (the optional refinement: neighbours refit after each split, smoother and
     /// about eight times the fits).
     pub transform: Transform,
-    /// Full-resolution refinement: this many stylization iterations on the full mesh,
-    /// warm-started from the upsampled positions, with the `[stylize]` parameters. `0`
-    /// (default) turns it off: on a million-face scan each iteration costs about as much as
-    /// the whole coarse stylization, and factoring the full Laplacian dominates the run.
-    pub refine_iterations: usize,
-    /// The refinement stops earlier once `reldV` falls below this: finite and > 0, default
-    /// `1e-4`, tighter than `[stylize] reldv_tolerance` because a warm start's `reldV` is small
-    /// from its first step (see `cubist_upsample::Params::refine_tolerance`).
-    pub refine_tolerance: f64,
 }
 
 impl Default for UpsampleSpec {
     fn default() -> Self {
         let p = cubist_upsample::Params::default();
         Self {
-            refine_iterations: p.refine_iterations,
-            refine_tolerance: p.refine_tolerance,
             regularization: p.regularization,
             transform: match p.transform {
                 cubist_upsample::TransformUpdate::Kept => Transform::Kept,
@@ -239,18 +232,71 @@ pub enum Transform {
 }
 
 impl UpsampleSpec {
-    /// The upsampler's parameters; the refinement uses the `[stylize]` parameters.
-    pub fn params(&self, stylize: &cubist_stylize::Params) -> cubist_upsample::Params {
+    /// The upsampler's parameters.
+    pub fn params(&self) -> cubist_upsample::Params {
         cubist_upsample::Params {
-            refine_iterations: self.refine_iterations,
-            refine_tolerance: self.refine_tolerance,
-            refine_stylize: stylize.clone(),
             regularization: self.regularization,
             transform: match self.transform {
                 Transform::Kept => cubist_upsample::TransformUpdate::Kept,
                 Transform::Refit => cubist_upsample::TransformUpdate::Refit,
             },
         }
+    }
+}
+
+/// `[refine]`: a few stylization iterations on the full mesh, warm-started from the upsampled
+/// positions, with the `[stylize]` parameters, to add what the coarse level could not express
+/// (\[MS11\]'s local re-solve while refining plays this role). Off by default: on a
+/// million-face scan each iteration costs about as much as the whole coarse stylization, and
+/// factoring the full Laplacian dominates the run (`docs/upsampling.md` measures what it buys).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RefineSpec {
+    /// At most this many iterations; `0` (default) turns the stage off.
+    pub iterations: usize,
+    /// Stop earlier once `reldV` (the step's largest move relative to the largest displacement
+    /// from the rest shape) falls below this: finite and > 0, default [`DEFAULT_REFINE_TOLERANCE`].
+    /// Tighter than the stylization's own `1e-3` because a warm start begins with the whole
+    /// displacement already made, so its `reldV` is small from the first step: at `1e-3` the
+    /// refinement of rocker-arm.obj upsampled from 20k faces stopped before it had moved the
+    /// result, at `1e-4` it took 29 iterations and moved it most of the way to the converged
+    /// direct stylization (`docs/upsampling.md`).
+    pub tolerance: f64,
+}
+
+/// Default [`RefineSpec::tolerance`].
+pub const DEFAULT_REFINE_TOLERANCE: f64 = 1e-4;
+
+impl Default for RefineSpec {
+    fn default() -> Self {
+        Self { iterations: 0, tolerance: DEFAULT_REFINE_TOLERANCE }
+    }
+}
+
+impl RefineSpec {
+    /// The stylization the refinement runs: `stylize` capped at [`Self::iterations`] and
+    /// stopped at [`Self::tolerance`].
+    pub fn params(&self, stylize: &cubist_stylize::Params) -> cubist_stylize::Params {
+        cubist_stylize::Params {
+            max_iterations: self.iterations,
+            reldv_tolerance: self.tolerance,
+            ..stylize.clone()
+        }
+    }
+}
+
+impl Spec {
+    /// Whether `stage` does anything under this spec: the refine stage runs only with
+    /// `[refine] iterations > 0`; a stage that does not run is neither computed nor cached.
+    pub fn runs(&self, stage: Stage) -> bool {
+        stage != Stage::Refine || self.refine.iterations > 0
+    }
+
+    /// The stages whose outputs `stage` reads under this spec: [`Stage::deps`], where a stage
+    /// that does not run stands aside for its own first input (without a refinement, the
+    /// write stage reads the upsampled mesh).
+    pub fn deps(&self, stage: Stage) -> Vec<Stage> {
+        stage.deps().iter().map(|&d| if self.runs(d) { d } else { self.deps(d)[0] }).collect()
     }
 }
 

@@ -18,17 +18,26 @@ pub enum Stage {
     Decimate,
     /// Cubic stylization of the coarse mesh.
     Stylize,
-    /// Affine progressive-mesh upsampling back to the full mesh (and the optional
-    /// full-resolution refinement).
+    /// Affine progressive-mesh upsampling back to the full mesh.
     Upsample,
+    /// The optional full-resolution refinement: a few warm-started stylization iterations on
+    /// the full mesh (runs only with `[refine] iterations > 0`).
+    Refine,
     /// Write the result file (never cached: its output is the file).
     Write,
 }
 
 impl Stage {
     /// Every stage, in run order.
-    pub const ALL: [Stage; 6] =
-        [Stage::Load, Stage::Clean, Stage::Decimate, Stage::Stylize, Stage::Upsample, Stage::Write];
+    pub const ALL: [Stage; 7] = [
+        Stage::Load,
+        Stage::Clean,
+        Stage::Decimate,
+        Stage::Stylize,
+        Stage::Upsample,
+        Stage::Refine,
+        Stage::Write,
+    ];
 
     /// The stage's name as used in configs, flags and cache paths.
     pub fn name(self) -> &'static str {
@@ -38,6 +47,7 @@ impl Stage {
             Stage::Decimate => "decimate",
             Stage::Stylize => "stylize",
             Stage::Upsample => "upsample",
+            Stage::Refine => "refine",
             Stage::Write => "write",
         }
     }
@@ -47,7 +57,8 @@ impl Stage {
         self as usize
     }
 
-    /// The stages whose outputs this one reads.
+    /// The stages whose outputs this one reads, the one whose mesh it transforms first (see
+    /// [`crate::Spec::deps`] for a stage that does not run).
     pub fn deps(self) -> &'static [Stage] {
         match self {
             Stage::Load => &[],
@@ -56,7 +67,9 @@ impl Stage {
             Stage::Stylize => &[Stage::Decimate],
             // The history, the coarse rest mesh and the stylized coarse positions.
             Stage::Upsample => &[Stage::Decimate, Stage::Stylize],
-            Stage::Write => &[Stage::Upsample],
+            // The upsampled positions, and the full rest mesh (the cleaned input).
+            Stage::Refine => &[Stage::Upsample, Stage::Clean],
+            Stage::Write => &[Stage::Refine],
         }
     }
 
@@ -75,6 +88,7 @@ impl Stage {
             Stage::Decimate => 1,
             Stage::Stylize => 1,
             Stage::Upsample => 1,
+            Stage::Refine => 1,
             Stage::Write => 1,
         }
     }

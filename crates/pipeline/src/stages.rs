@@ -39,9 +39,16 @@ pub enum Artifact {
     },
     /// The full-resolution result.
     Upsampled {
-        /// The full mesh with upsampled (and optionally refined) positions.
+        /// The full mesh with upsampled positions.
         mesh: TriMesh,
-        /// Upsampling (and refinement) counts as JSON.
+        /// Upsampling counts as JSON.
+        report: serde_json::Value,
+    },
+    /// The refined full-resolution result.
+    Refined {
+        /// The full mesh with refined positions.
+        mesh: TriMesh,
+        /// `cubist_stylize::Report` of the refinement as JSON.
         report: serde_json::Value,
     },
     /// The file was written.
@@ -75,14 +82,9 @@ pub fn params_bytes(stage: Stage, spec: &Spec) -> Vec<u8> {
         // float's `Debug` is its shortest round-trip decimal, so two floats with different bits
         // print differently (as `to_bits` would distinguish them).
         Stage::Stylize => format!("{:?}", spec.stylize).into_bytes(),
-        Stage::Upsample => {
-            let mut b = crate::key::canonical_bytes(&spec.upsample);
-            if spec.upsample.refine_iterations > 0 {
-                // The refinement runs the stylizer with the `[stylize]` parameters.
-                b.extend_from_slice(format!("{:?}", spec.stylize).as_bytes());
-            }
-            b
-        }
+        Stage::Upsample => crate::key::canonical_bytes(&spec.upsample),
+        // The refinement runs the stylizer with the `[stylize]` parameters, capped.
+        Stage::Refine => format!("{:?}", spec.refine.params(&spec.stylize)).into_bytes(),
         Stage::Write => crate::key::canonical_bytes(&spec.output.encoding),
     }
 }
@@ -109,7 +111,7 @@ pub fn encode(a: &Artifact, counts: &Counts) -> Vec<u8> {
             w.positions(positions);
             w.json(report);
         }
-        Artifact::Upsampled { mesh, report } => {
+        Artifact::Upsampled { mesh, report } | Artifact::Refined { mesh, report } => {
             w.mesh(mesh);
             w.json(report);
         }
@@ -140,6 +142,7 @@ pub fn decode(stage: Stage, payload: &[u8]) -> Result<(Artifact, Counts), String
         }
         Stage::Stylize => Artifact::Stylized { positions: r.positions()?, report: r.json()? },
         Stage::Upsample => Artifact::Upsampled { mesh: r.mesh()?, report: r.json()? },
+        Stage::Refine => Artifact::Refined { mesh: r.mesh()?, report: r.json()? },
         Stage::Write => return Err("the write stage is not cached".into()),
     };
     r.finish()?;
@@ -174,6 +177,12 @@ pub fn counts(a: &Artifact, faces_in: Option<usize>) -> Counts {
             c.vertices_out = Some(mesh.n_vertices());
             c.iterations = report["splits"].as_u64().map(|n| n as usize);
         }
+        Artifact::Refined { mesh, report } => {
+            c.faces_out = Some(mesh.n_faces());
+            c.vertices_out = Some(mesh.n_vertices());
+            c.iterations = report["iterations"].as_u64().map(|n| n as usize);
+            c.energy = report["energy"].as_f64();
+        }
         Artifact::Written { faces, vertices } => {
             c.faces_out = Some(*faces);
             c.vertices_out = Some(*vertices);
@@ -188,7 +197,7 @@ pub fn faces_of(a: &Artifact) -> Option<usize> {
         Artifact::Loaded(m) | Artifact::Cleaned { mesh: m, .. } => Some(m.n_faces()),
         Artifact::Decimated { coarse, .. } => Some(coarse.n_faces()),
         Artifact::Stylized { .. } => None,
-        Artifact::Upsampled { mesh, .. } => Some(mesh.n_faces()),
+        Artifact::Upsampled { mesh, .. } | Artifact::Refined { mesh, .. } => Some(mesh.n_faces()),
         Artifact::Written { faces, .. } => Some(*faces),
     }
 }
@@ -199,7 +208,8 @@ pub fn detail(a: &Artifact) -> serde_json::Value {
         Artifact::Cleaned { report, .. }
         | Artifact::Decimated { report, .. }
         | Artifact::Stylized { report, .. }
-        | Artifact::Upsampled { report, .. } => report.clone(),
+        | Artifact::Upsampled { report, .. }
+        | Artifact::Refined { report, .. } => report.clone(),
         _ => serde_json::Value::Null,
     }
 }
@@ -244,7 +254,8 @@ pub fn settle_warnings(a: &mut Artifact, stage: Stage, inherited: Vec<String>) {
         Artifact::Cleaned { report, .. }
         | Artifact::Decimated { report, .. }
         | Artifact::Stylized { report, .. }
-        | Artifact::Upsampled { report, .. } => report,
+        | Artifact::Upsampled { report, .. }
+        | Artifact::Refined { report, .. } => report,
         Artifact::Loaded(_) | Artifact::Written { .. } => return,
     };
     let mut all = inherited;
@@ -325,7 +336,7 @@ pub fn stylize(
     Ok(Artifact::Stylized { positions: out.positions, report })
 }
 
-/// The upsample stage, with the optional full-resolution refinement (done by the upsampler).
+/// The upsample stage.
 pub fn upsample(
     spec: &Spec,
     decimated: &Artifact,
@@ -338,26 +349,72 @@ pub fn upsample(
         return Err(wrong(Stage::Upsample));
     };
     let err = |e: String| Error::Stage { stage: Stage::Upsample, message: e };
-    let up =
-        cubist_upsample::upsample(history, coarse, positions, &spec.upsample.params(&spec.stylize), progress)
-            .map_err(|e| err(e.to_string()))?;
+    let up = cubist_upsample::upsample(history, coarse, positions, &spec.upsample.params(), progress)
+        .map_err(|e| err(e.to_string()))?;
     let r = &up.report;
     let report = serde_json::json!({
         "splits": r.n_splits,
         "fits": r.n_fits,
         "regularized": r.n_regularized,
         "degenerate": r.n_degenerate,
-        "refine_iterations": r.refine_iterations,
         "working_bytes": r.working_bytes,
     });
     let mesh = up.into_mesh().map_err(|e| err(e.to_string()))?;
     Ok(Artifact::Upsampled { mesh, report })
 }
 
+/// The refine stage: [`refine`] from the upsampled positions on the cleaned input.
+pub fn refine_stage(
+    spec: &Spec,
+    upsampled: &Artifact,
+    cleaned: &Artifact,
+    progress: &mut dyn FnMut(&cubist_stylize::IterationInfo),
+) -> Result<Artifact, Error> {
+    let (Artifact::Upsampled { mesh: start, .. }, Artifact::Cleaned { mesh: rest, .. }) =
+        (upsampled, cleaned)
+    else {
+        return Err(wrong(Stage::Refine));
+    };
+    let params = spec.refine.params(&spec.stylize);
+    let out = refine(rest, start.positions(), &params, progress)
+        .map_err(|e| Error::Stage { stage: Stage::Refine, message: e.to_string() })?;
+    let mut report = to_json(&out.report);
+    // Stopping at the iteration cap is the point of a short refinement, not a suspect result;
+    // what else the stylizer flags (unconverged local steps) still warns.
+    let warnings = cubist_stylize::Report { converged: true, ..out.report.clone() }.warnings(&params);
+    if !warnings.is_empty() {
+        report["warnings"] = serde_json::json!(warnings);
+    }
+    let mesh = start
+        .with_positions(out.positions)
+        .map_err(|e| Error::Stage { stage: Stage::Refine, message: e.to_string() })?;
+    Ok(Artifact::Refined { mesh, report })
+}
+
+/// The full-resolution refinement: `params` (a stylization capped by [`RefineSpec::params`])
+/// run on the full `rest` mesh, warm-started from `start` (its upsampled positions, in the
+/// same vertex order). `cubist upsample --refine` runs this too.
+///
+/// [`RefineSpec::params`]: crate::spec::RefineSpec::params
+///
+/// # Errors
+/// The stylizer's: a Laplacian that cannot be factored, a wrong count of start positions.
+pub fn refine(
+    rest: &TriMesh,
+    start: &[[f64; 3]],
+    params: &cubist_stylize::Params,
+    progress: &mut dyn FnMut(&cubist_stylize::IterationInfo),
+) -> Result<cubist_stylize::Stylized, cubist_stylize::Error> {
+    cubist_stylize::Stylizer::new(rest, params)?.run(Some(start), &mut |info| {
+        progress(info);
+        std::ops::ControlFlow::Continue(())
+    })
+}
+
 /// The mesh the write stage writes, from the last computing stage's artifact.
 pub fn result_mesh(last: &Artifact) -> Result<&TriMesh, Error> {
     match last {
-        Artifact::Upsampled { mesh, .. } => Ok(mesh),
+        Artifact::Upsampled { mesh, .. } | Artifact::Refined { mesh, .. } => Ok(mesh),
         _ => Err(wrong(Stage::Write)),
     }
 }

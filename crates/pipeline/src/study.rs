@@ -5,7 +5,7 @@
 //! base = "demo.toml"                      # the base config, relative to this file
 //! repeat = 3                              # passes of each kind; default 1
 //! out = "study-out"                       # results directory; default "<study stem>-results"
-//! set = ["upsample.refine_iterations=0"]  # overrides applied to every run; default none
+//! set = ["refine.iterations=0"]  # overrides applied to every run; default none
 //!
 //! [sweep]
 //! decimate.target_faces = [2000, 5000, 20000, 50000]
@@ -167,7 +167,7 @@ pub trait StudyObserver: Observer {
 
 fn section_order(key: &str) -> usize {
     let section = key.split('.').next().unwrap_or("");
-    ["input", "clean", "decimate", "stylize", "upsample", "output", "report", "cache"]
+    ["input", "clean", "decimate", "stylize", "upsample", "refine", "output", "report", "cache"]
         .iter()
         .position(|s| *s == section)
         .unwrap_or(usize::MAX)

@@ -131,10 +131,12 @@ pub fn static_problems(c: &Config) -> Vec<Problem> {
     let r = s.upsample.regularization;
     range(&mut p, "upsample.regularization", r, (0.0..=1.0).contains(&r), "[0, 1]");
     if p.iter().all(|x| !x.at.starts_with("upsample."))
-        && let Err(e) = s.upsample.params(&s.stylize).validate()
+        && let Err(e) = s.upsample.params().validate()
     {
         p.push(Problem::field("upsample", e.to_string()));
     }
+    let t = s.refine.tolerance;
+    range(&mut p, "refine.tolerance", t, pos(t), "a finite number > 0");
     p
 }
 

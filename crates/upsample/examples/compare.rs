@@ -17,7 +17,7 @@
 //! `--direct-tol` stops the direct run at that `reldv_tolerance` instead of the reference's
 //! `1e-3` (with no cap on the iterations): the bunny is still forming facets when `reldV` first
 //! falls below `1e-3`, so the converged result (`1e-5`) is the one to compare with.
-//! `--refine-tol` stops the refinement (default the upsampler's `refine_tolerance`, `1e-4`).
+//! `--refine-tol` stops the refinement (default the pipeline's `[refine] tolerance`, `1e-4`).
 //! `--acceleration anderson` runs all three with Anderson acceleration (`m = 5`), as the
 //! pipeline does by default, instead of the plain iteration.
 //!
@@ -117,18 +117,28 @@ fn main() -> Result<()> {
     let t_sty = t0.elapsed().as_secs_f64();
     // What the coarse level itself holds, apart from the upsampler's error.
     let coarse_cubeness = cubeness(&dec.coarse.with_positions(coarse.positions.clone())?);
-    let params = Params {
-        transform,
-        refine_iterations: refine,
-        refine_tolerance: refine_tol.unwrap_or(cubist_upsample::DEFAULT_REFINE_TOLERANCE),
-        refine_stylize: coarse_params,
-        ..Params::default()
-    };
+    let params = Params { transform, ..Params::default() };
     let t0 = Instant::now();
     let up = upsample(&dec.history, &dec.coarse, &coarse.positions, &params, &mut |_, _| {})?;
-    let t_up = t0.elapsed().as_secs_f64();
     assert_eq!(up.faces, full.faces());
-    let piped = TriMesh::new(up.positions, up.faces)?;
+    // The refinement as the pipeline's refine stage runs it: warm-started from the upsampled
+    // positions, on the full rest mesh.
+    let mut refine_iterations = 0;
+    let positions = if refine > 0 {
+        let p = cubist_stylize::Params {
+            max_iterations: refine,
+            reldv_tolerance: refine_tol.unwrap_or(1e-4),
+            ..coarse_params
+        };
+        let refined = cubist_stylize::Stylizer::new(&full, &p)?
+            .run(Some(&up.positions), &mut |_| std::ops::ControlFlow::Continue(()))?;
+        refine_iterations = refined.report.iterations;
+        refined.positions
+    } else {
+        up.positions
+    };
+    let t_up = t0.elapsed().as_secs_f64();
+    let piped = TriMesh::new(positions, up.faces)?;
     let refine_tag = refine_tol.map_or(String::new(), |t| format!("-tol{t:e}"));
     let name = format!(
         "{stem}-{n_faces}-{transform:?}-r{refine}{refine_tag}-{gauge_name}-{weights_name}{direct_tag}"
@@ -161,7 +171,7 @@ fn main() -> Result<()> {
         cubeness(&piped),
         cubeness(&direct),
         coarse.report.iterations,
-        up.report.refine_iterations,
+        refine_iterations,
         up.report.n_regularized,
         up.report.n_fits,
         direct_path.display().to_string(),

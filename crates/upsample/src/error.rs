@@ -37,9 +37,6 @@ pub enum Error {
         /// What contradicts the record.
         what: &'static str,
     },
-    /// The full-resolution refinement (`refine_iterations > 0`) failed in `cubist-stylize`.
-    #[error("refinement: {0}")]
-    Refine(#[from] cubist_stylize::Error),
     /// A parameter is out of its documented range.
     #[error("parameter {name} = {value} is invalid: {why}")]
     InvalidParam {

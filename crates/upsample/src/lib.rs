@@ -22,11 +22,9 @@
 //!   every non-rigid affine map; see the `fit` module.
 //! - A vertex keeps the map and position its split gave it ([`TransformUpdate::Kept`]);
 //!   refitting the neighbours after each split ([`TransformUpdate::Refit`]) smooths creases.
-//! - `refine_iterations > 0` runs up to that many full-resolution `cubist-stylize` iterations
-//!   warm-started from the upsampled positions, stopping once reldV < `refine_tolerance`
-//!   (default 1e-4). Refined this way from 20k faces, the pipeline lands on the converged direct
-//!   stylization of bumpy, rocker-arm and the bunny within every quality target
-//!   (`docs/upsampling.md`).
+//! - A few warm-started full-resolution stylization iterations after upsampling (the
+//!   pipeline's `refine` stage) add what the coarse level could not express; they belong to
+//!   the stylizer, so this crate does not depend on it.
 //!
 //! # Measured: Kept against Refit
 //! Pipeline (cubist-decimate to N, cubist-stylize defaults, upsample) against stylizing the
@@ -80,5 +78,5 @@ mod stencils;
 mod upsample;
 
 pub use error::Error;
-pub use params::{DEFAULT_REFINE_TOLERANCE, Params, TransformUpdate};
+pub use params::{Params, TransformUpdate};
 pub use upsample::{Report, Upsampled, upsample};

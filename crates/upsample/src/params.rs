@@ -40,44 +40,14 @@ pub struct Params {
     pub regularization: f64,
     /// What a vertex's map is once it exists: default [`TransformUpdate::Kept`].
     pub transform: TransformUpdate,
-    /// Full-resolution stylization iterations warm-started from the upsampled positions, to add
-    /// what the coarse level could not express (\[MS11\]'s local re-solve while refining plays
-    /// this role): a count, default `0` (none). Each costs one local and one global step of
-    /// `cubist-stylize` on the full mesh, plus one factorisation for the whole refinement.
-    pub refine_iterations: usize,
-    /// The refinement stops once `reldV` (the step's largest move relative to the largest
-    /// displacement from the rest shape, see `cubist_stylize::Params::reldv_tolerance`) falls
-    /// below this, or after `refine_iterations`: finite and > 0, default
-    /// [`DEFAULT_REFINE_TOLERANCE`] (`1e-4`).
-    ///
-    /// Tighter than the stylization's own `1e-3` because a warm start begins with the whole
-    /// displacement already made, so its `reldV` is small from the first step: at `1e-3` the
-    /// refinement of rocker-arm.obj upsampled from 20k faces stopped before it had moved the
-    /// result (Hausdorff mean 0.549 % of the diagonal from the converged direct stylization,
-    /// 0.560 % unrefined), at `1e-4` it took 29 iterations and ended at 0.17 %
-    /// (`docs/upsampling.md`).
-    pub refine_tolerance: f64,
-    /// The stylization used by the refinement; it should be the one that deformed the coarse
-    /// mesh. Its `max_iterations` and `reldv_tolerance` are replaced by `refine_iterations`
-    /// and `refine_tolerance`. Default: the stylize crate's defaults.
-    pub refine_stylize: cubist_stylize::Params,
 }
-
-/// Default [`Params::refine_tolerance`].
-pub const DEFAULT_REFINE_TOLERANCE: f64 = 1e-4;
 
 impl Default for Params {
     fn default() -> Self {
         // 1e-3 is this crate's choice (MS11 do not regularise): one-rings of fine levels on
         // smooth scans are thinner than that and take their normal column from the coarser
         // fit (84 % of the fits on igea-loop-1m), while coarse one-rings mostly span 3-D.
-        Self {
-            regularization: 1e-3,
-            transform: TransformUpdate::default(),
-            refine_iterations: 0,
-            refine_tolerance: DEFAULT_REFINE_TOLERANCE,
-            refine_stylize: cubist_stylize::Params::default(),
-        }
+        Self { regularization: 1e-3, transform: TransformUpdate::default() }
     }
 }
 
@@ -92,13 +62,6 @@ impl Params {
                 name: "regularization",
                 value: self.regularization,
                 why: "must be a number in [0, 1]",
-            });
-        }
-        if !(self.refine_tolerance.is_finite() && self.refine_tolerance > 0.0) {
-            return Err(crate::Error::InvalidParam {
-                name: "refine_tolerance",
-                value: self.refine_tolerance,
-                why: "must be finite and > 0",
             });
         }
         Ok(())

@@ -62,8 +62,6 @@ pub struct Report {
     pub n_regularized: usize,
     /// Fits whose stencil was a point (to `FLOOR_REL`): the prior's linear part was used.
     pub n_degenerate: usize,
-    /// Full-resolution stylization iterations run by the refinement.
-    pub refine_iterations: usize,
     /// Bytes held by the upsampler's own buffers at their peak (positions, faces, adjacency,
     /// per-vertex maps), excluding the history and the inputs.
     pub working_bytes: usize,
@@ -79,10 +77,7 @@ pub struct Report {
 /// `coarse_rest` is the coarse mesh as the history left it (vertices and faces in the order of
 /// [`History::coarse_vertices`] and [`History::coarse_faces`], i.e. `history.coarse_mesh(full)`)
 /// and `coarse_deformed` its deformed positions in the same vertex order. `progress(done,
-/// total)` is called every few thousand splits with `total` the number of splits; with a
-/// refinement, `total` also counts its `refine_iterations` and `done` the iterations made,
-/// one call per iteration, and a last call reports `done == total` with the iterations the
-/// refinement actually took.
+/// total)` is called every few thousand splits with `total` the number of splits.
 ///
 /// # Errors
 /// [`Error::History`] for an inconsistent history, [`Error::CountMismatch`] when the coarse
@@ -101,37 +96,12 @@ pub fn upsample(
     replay(&mut placement, &mut connectivity, progress)?;
     placement.report.working_bytes += connectivity.heap_bytes();
     let faces = connectivity.into_faces();
-    let mut report = placement.report;
+    let report = placement.report;
     // The deformed positions are compacted in place, in the points' own buffer (then shrunk to
     // its first half), rather than copied to a new buffer whose pages the kernel would have to
-    // provide; the refinement takes a copy of the rest positions first.
-    let rest: Vec<[f64; 3]> = if params.refine_iterations > 0 {
-        placement.points.iter().map(|&[p, _]| p).collect()
-    } else {
-        Vec::new()
-    };
+    // provide.
     let mut positions: Vec<[f64; 3]> = placement.points.into_iter().map(|[_, q]| q).collect();
     positions.shrink_to_fit();
-    if params.refine_iterations > 0 {
-        // Rest positions come from the records and the validated coarse mesh, faces from the
-        // validated history, so the full rest mesh is valid; a corrupt record is still reported.
-        let full_rest = TriMesh::new(rest, faces.clone())
-            .map_err(|_| Error::Inconsistent { collapse: 0, what: "the full rest mesh is invalid" })?;
-        let stylize = cubist_stylize::Params {
-            max_iterations: params.refine_iterations,
-            reldv_tolerance: params.refine_tolerance,
-            ..params.refine_stylize.clone()
-        };
-        let splits = report.n_splits;
-        let refined =
-            cubist_stylize::Stylizer::new(&full_rest, &stylize)?.run(Some(&positions), &mut |info| {
-                progress(splits + info.iteration, splits + params.refine_iterations);
-                std::ops::ControlFlow::Continue(())
-            })?;
-        report.refine_iterations = refined.report.iterations;
-        progress(splits + report.refine_iterations, splits + report.refine_iterations);
-        positions = refined.positions;
-    }
     Ok(Upsampled { positions, faces, report })
 }
 

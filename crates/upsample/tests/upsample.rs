@@ -122,11 +122,6 @@ fn bad_inputs_are_reported() {
     assert!(matches!(err, Error::Inconsistent { .. }), "{err}");
     let bad = Params { regularization: -1.0, ..Params::default() };
     assert!(matches!(upsample(&h, &coarse, coarse.positions(), &bad, none), Err(Error::InvalidParam { .. })));
-    for t in [0.0, -1e-4, f64::NAN, f64::INFINITY] {
-        let bad = Params { refine_tolerance: t, ..Params::default() };
-        let err = upsample(&h, &coarse, coarse.positions(), &bad, none).unwrap_err();
-        assert!(matches!(err, Error::InvalidParam { name: "refine_tolerance", .. }), "{t}: {err}");
-    }
 }
 
 #[test]
@@ -137,47 +132,6 @@ fn progress_reaches_the_total() {
     let mut last = (0, 0);
     upsample(&h, &coarse, coarse.positions(), &Params::default(), &mut |d, t| last = (d, t)).unwrap();
     assert_eq!(last, (h.len(), h.len()));
-}
-
-/// An icosphere decimated to 200 faces, and its coarse mesh's stylized positions.
-fn stylized_sphere() -> (TriMesh, History, TriMesh, Vec<[f64; 3]>) {
-    let full = shapes::icosphere(3);
-    let h = decimate(&full, 200);
-    let coarse = h.coarse_mesh(&full).unwrap();
-    let styl = cubist_stylize::stylize(&coarse, &cubist_stylize::Params::default()).unwrap();
-    (full, h, coarse, styl.positions)
-}
-
-#[test]
-fn refinement_runs_warm_started_full_resolution_iterations() {
-    let (full, h, coarse, styled) = stylized_sphere();
-    let plain = upsample(&h, &coarse, &styled, &Params::default(), &mut |_, _| {}).unwrap();
-    let params = Params { refine_iterations: 2, ..Params::default() };
-    let mut calls = Vec::new();
-    let refined = upsample(&h, &coarse, &styled, &params, &mut |d, t| calls.push((d, t))).unwrap();
-    // The refinement's iterations follow the splits on the same bar, which ends full.
-    let done = h.len() + refined.report.refine_iterations;
-    assert_eq!(calls.last(), Some(&(done, done)));
-    assert!(calls.iter().any(|&(d, t)| d > h.len() && t == h.len() + 2), "{calls:?}");
-    assert_eq!(plain.report.refine_iterations, 0);
-    assert!((1..=2).contains(&refined.report.refine_iterations), "{:?}", refined.report);
-    assert_eq!(refined.faces, full.faces());
-    let moved = max_diff(&plain.positions, &refined.positions);
-    assert!(moved > 0.0 && moved < 0.2 * diagonal(&full), "refinement moved by {moved}");
-}
-
-#[test]
-fn refinement_stops_at_its_tolerance() {
-    let (_, h, coarse, styled) = stylized_sphere();
-    let iterations = |refine_tolerance: f64| {
-        let params = Params { refine_iterations: 2000, refine_tolerance, ..Params::default() };
-        upsample(&h, &coarse, &styled, &params, &mut |_, _| {}).unwrap().report.refine_iterations
-    };
-    // The reference's global system stalls near reldV 5e-5 here (its local and global steps
-    // minimise different energies), so the tight tolerance stays above that.
-    let (loose, default, tight) =
-        (iterations(1e-2), iterations(Params::default().refine_tolerance), iterations(6e-5));
-    assert!(1 <= loose && loose < default && default < tight && tight < 2000, "{loose} {default} {tight}");
 }
 
 #[test]

@@ -28,7 +28,7 @@ pub struct Args {
     pub refine: usize,
     /// The refinement stops earlier once reldV (the step's largest move relative to the largest
     /// displacement) falls below this.
-    #[arg(long = "refine-tolerance", value_name = "T", default_value_t = cubist_upsample::DEFAULT_REFINE_TOLERANCE)]
+    #[arg(long = "refine-tolerance", value_name = "T", default_value_t = cubist_pipeline::spec::DEFAULT_REFINE_TOLERANCE)]
     pub refine_tolerance: f64,
     /// Cubeness weight of the refinement iterations (the value the coarse mesh was stylized with).
     #[arg(long, default_value_t = cubist_stylize::Params::default().lambda)]
@@ -67,25 +67,37 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             args.history.display()
         ),
     };
-    let params = cubist_upsample::Params {
-        refine_iterations: args.refine,
-        refine_tolerance: args.refine_tolerance,
-        refine_stylize: cubist_stylize::Params { lambda: args.lambda, ..cubist_stylize::Params::default() },
-        ..cubist_upsample::Params::default()
-    };
     let mut bar = ctx.bar("upsample");
     let started = std::time::Instant::now();
-    let out =
-        cubist_upsample::upsample(&history, &rest, deformed.positions(), &params, &mut |done, total| {
+    let out = cubist_upsample::upsample(
+        &history,
+        &rest,
+        deformed.positions(),
+        &Default::default(),
+        &mut |done, total| {
             bar.set(done as u64, Some(total as u64), String::new);
-        })
-        .with_context(|| {
-            format!("upsampling {} with {}", args.coarse_deformed.display(), args.history.display())
-        })?;
+        },
+    )
+    .with_context(|| {
+        format!("upsampling {} with {}", args.coarse_deformed.display(), args.history.display())
+    })?;
     bar.finish();
-    let seconds = started.elapsed().as_secs_f64();
     let n_splits = out.report.n_splits;
-    let mesh = out.into_mesh().context("the upsampled positions")?;
+    let mut mesh = out.into_mesh().context("the upsampled positions")?;
+    if args.refine > 0 {
+        let full_rest = history.full_mesh(&rest).with_context(|| format!("{}", args.history.display()))?;
+        let refine =
+            cubist_pipeline::spec::RefineSpec { iterations: args.refine, tolerance: args.refine_tolerance };
+        let params = refine.params(&cubist_stylize::Params { lambda: args.lambda, ..Default::default() });
+        let mut bar = ctx.bar("refine");
+        let refined = cubist_pipeline::stages::refine(&full_rest, mesh.positions(), &params, &mut |info| {
+            bar.set(info.iteration as u64, Some(args.refine as u64), String::new);
+        })
+        .context("refining at full resolution")?;
+        bar.finish();
+        mesh = mesh.with_positions(refined.positions).context("the refined positions")?;
+    }
+    let seconds = started.elapsed().as_secs_f64();
     cubist_io::write_mesh(&args.output, &mesh, &cubist_io::WriteOptions::default())?;
     if !ctx.quiet {
         eprintln!(
