@@ -84,7 +84,7 @@ fn st(v: &[&str]) -> Vec<String> {
 fn cache_hits_and_misses_follow_the_parameters_and_the_input() {
     let job = Job::new();
     let r = job.run_ok(&[]);
-    assert_eq!(statuses(&r), st(&["miss", "miss", "miss", "miss", "miss", "skipped", "uncached"]));
+    assert_eq!(statuses(&r), st(&["uncached", "miss", "miss", "miss", "miss", "skipped", "uncached"]));
     let stages = r["stages"].as_array().unwrap();
     assert_eq!(stages[0]["counts"]["faces_out"], 1280);
     assert!(stages[2]["counts"]["faces_out"].as_u64().unwrap() <= 300);
@@ -95,12 +95,12 @@ fn cache_hits_and_misses_follow_the_parameters_and_the_input() {
 
     // Identical: only the last cached stage is read, and the output is rewritten identically.
     let r = job.run_ok(&[]);
-    assert_eq!(statuses(&r), st(&["skipped", "skipped", "skipped", "skipped", "hit", "skipped", "uncached"]));
+    assert_eq!(statuses(&r), st(&["uncached", "hit", "skipped", "skipped", "hit", "skipped", "uncached"]));
     assert_eq!(job.output_bytes(), first);
 
     // Only lambda changed: load, clean and decimate are reused.
     let r = job.run_ok(&["--set", "stylize.lambda=0.4"]);
-    assert_eq!(statuses(&r), st(&["skipped", "skipped", "hit", "miss", "miss", "skipped", "uncached"]));
+    assert_eq!(statuses(&r), st(&["uncached", "hit", "hit", "miss", "miss", "skipped", "uncached"]));
     assert_ne!(job.output_bytes(), first);
     // Back to 0.2: everything is still cached.
     let r = job.run_ok(&[]);
@@ -109,7 +109,7 @@ fn cache_hits_and_misses_follow_the_parameters_and_the_input() {
 
     // Decimation changed: clean is reused, everything after it recomputed.
     let r = job.run_ok(&["--set", "decimate.target_faces=200"]);
-    assert_eq!(statuses(&r), st(&["skipped", "hit", "miss", "miss", "miss", "skipped", "uncached"]));
+    assert_eq!(statuses(&r), st(&["uncached", "hit", "miss", "miss", "miss", "skipped", "uncached"]));
 
     // New input contents under the same name: everything is recomputed.
     let mut mesh = cubist_mesh::shapes::pebble(3);
@@ -117,11 +117,14 @@ fn cache_hits_and_misses_follow_the_parameters_and_the_input() {
     mesh = mesh.with_positions(p).unwrap();
     cubist_io::write_mesh(&job.path("scan.ply"), &mesh, &Default::default()).unwrap();
     let r = job.run_ok(&[]);
-    assert_eq!(statuses(&r), st(&["miss", "miss", "miss", "miss", "miss", "skipped", "uncached"]));
+    assert_eq!(statuses(&r), st(&["uncached", "miss", "miss", "miss", "miss", "skipped", "uncached"]));
 
     // --force recomputes with the cache full.
     let r = job.run_ok(&["--force"]);
-    assert_eq!(statuses(&r), st(&["forced", "forced", "forced", "forced", "forced", "skipped", "uncached"]));
+    assert_eq!(
+        statuses(&r),
+        st(&["uncached", "forced", "forced", "forced", "forced", "skipped", "uncached"])
+    );
 }
 
 /// The refinement is a stage of its own: off, it is skipped and costs nothing; on, it runs on
@@ -135,7 +138,7 @@ fn refine_is_its_own_cached_stage() {
     };
     // Its inputs: the upsampled positions and the cleaned input as the rest shape.
     let r = job.run_ok(&["--set", "refine.iterations=3"]);
-    assert_eq!(statuses(&r), st(&["skipped", "hit", "skipped", "skipped", "hit", "miss", "uncached"]));
+    assert_eq!(statuses(&r), st(&["uncached", "hit", "skipped", "skipped", "hit", "miss", "uncached"]));
     let refine = &r["stages"][5];
     assert_eq!(refine["counts"]["faces_in"], 1280);
     assert_eq!(refine["counts"]["faces_out"], 1280);
@@ -144,7 +147,7 @@ fn refine_is_its_own_cached_stage() {
     assert_ne!(refined, plain);
     // Cached like the others, and a new tolerance recomputes only the refinement.
     let r = job.run_ok(&["--set", "refine.iterations=3"]);
-    assert_eq!(statuses(&r), st(&["skipped", "skipped", "skipped", "skipped", "skipped", "hit", "uncached"]));
+    assert_eq!(statuses(&r), st(&["uncached", "hit", "skipped", "skipped", "skipped", "hit", "uncached"]));
     assert_eq!(job.output_bytes(), refined);
     let r = job.run_ok(&["--set", "refine.iterations=3", "--set", "refine.tolerance=1e-2"]);
     assert_eq!(statuses(&r)[4..], st(&["hit", "miss", "uncached"]));
@@ -165,11 +168,11 @@ fn from_and_until() {
     assert!(err.contains("--from stylize needs the cached output of the decimate stage"), "{err}");
 
     let r = job.run_ok(&["--until", "decimate"]);
-    assert_eq!(statuses(&r), st(&["miss", "miss", "miss", "skipped", "skipped", "skipped", "skipped"]));
+    assert_eq!(statuses(&r), st(&["uncached", "miss", "miss", "skipped", "skipped", "skipped", "skipped"]));
     assert!(!job.path("out/scan-cubic.ply").exists());
 
     let r = job.run_ok(&["--from", "stylize"]);
-    assert_eq!(statuses(&r), st(&["skipped", "skipped", "hit", "forced", "forced", "skipped", "uncached"]));
+    assert_eq!(statuses(&r), st(&["uncached", "hit", "hit", "forced", "forced", "skipped", "uncached"]));
     let a = job.output_bytes();
     let r = job.run_ok(&["--from", "write"]);
     assert_eq!(statuses(&r)[4], "hit");
@@ -312,7 +315,37 @@ fn a_failed_write_leaves_the_cache_consistent_and_temporary_files_are_harmless()
     assert!(ls.status.success(), "{}", stderr(&ls));
     let text = stdout(&ls);
     assert!(text.contains("temporary file of an unfinished write"), "{text}");
-    assert_eq!(text.lines().filter(|l| l.ends_with(" ok")).count(), 6, "{text}");
+    assert_eq!(text.lines().filter(|l| l.ends_with(" ok")).count(), 5, "{text}");
+}
+
+/// A cache that cannot be written (here its directory would have to be inside a file; a full
+/// or read-only filesystem fails the same way) costs one warning: the run completes and its
+/// output is the cached run's, byte for byte.
+#[test]
+fn an_unwritable_cache_is_skipped_with_one_warning() {
+    let job = Job::new();
+    job.run_ok(&[]);
+    let cached = job.output_bytes();
+    fs::write(job.path("blocker"), b"").unwrap();
+    let r = job.run_ok(&["--set", "cache.dir=\"blocker/cache\"", "--force"]);
+    let warnings: Vec<&str> = r["warnings"].as_array().unwrap().iter().filter_map(|w| w.as_str()).collect();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(warnings[0].contains("caching is skipped for the rest of this run"), "{warnings:?}");
+    assert_eq!(job.output_bytes(), cached);
+}
+
+/// An entry whose file is far larger than its header says is refused as corrupt (and
+/// recomputed) without being read: a 64 GiB sparse file would not fit in memory.
+#[test]
+fn an_entry_longer_than_its_header_is_refused_unread() {
+    let job = Job::new();
+    job.run_ok(&[]);
+    let entry = job.entry("upsample");
+    fs::OpenOptions::new().write(true).open(&entry).unwrap().set_len(64 << 30).unwrap();
+    let r = job.run_ok(&[]);
+    assert_eq!(statuses(&r)[4], "recovered");
+    assert!(r["warnings"].to_string().contains("header says"), "{}", r["warnings"]);
+    assert!(fs::metadata(job.entry("upsample")).unwrap().len() < 1 << 30);
 }
 
 #[test]
@@ -352,18 +385,18 @@ fn cache_commands() {
     let dir = job.path(".cubist-cache").display().to_string();
     let ls = cubist().args(["cache", "ls", "--dir", &dir, "--json"]).output().unwrap();
     let entries: Value = serde_json::from_slice(&ls.stdout).unwrap();
-    // Five stages and the input summary.
-    assert_eq!(entries.as_array().unwrap().len(), 6);
+    // Four stages (the load is not cached) and the input summary.
+    assert_eq!(entries.as_array().unwrap().len(), 5);
     let gc = cubist().args(["cache", "gc", "--dir", &dir, "--max-size", "0"]).output().unwrap();
     assert!(gc.status.success(), "{}", stderr(&gc));
-    assert!(stderr(&gc).contains("removed 6 entries"), "{}", stderr(&gc));
+    assert!(stderr(&gc).contains("removed 5 entries"), "{}", stderr(&gc));
     job.run_ok(&[]);
     let gc = cubist().args(["cache", "gc", "--dir", &dir]).output().unwrap();
     assert!(stderr(&gc).contains("removed 0 entries"), "{}", stderr(&gc));
     let clear = cubist().args(["cache", "clear", "--config", &job.config()]).output().unwrap();
-    assert!(stderr(&clear).contains("removed 6 entries"), "{}", stderr(&clear));
+    assert!(stderr(&clear).contains("removed 5 entries"), "{}", stderr(&clear));
     let r = job.run_ok(&[]);
-    assert_eq!(statuses(&r)[0], "miss");
+    assert_eq!(statuses(&r)[1], "miss");
 }
 
 #[test]
@@ -427,7 +460,7 @@ fn the_report_preview_shows_input_and_result_side_by_side() {
     let report = job.run_ok(&[]);
     assert_eq!(
         statuses(&report),
-        st(&["skipped", "hit", "skipped", "skipped", "hit", "skipped", "uncached"])
+        st(&["uncached", "hit", "skipped", "skipped", "hit", "skipped", "uncached"])
     );
     assert_eq!(fs::read(&preview).unwrap(), first);
 

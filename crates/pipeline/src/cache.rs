@@ -166,10 +166,10 @@ impl Cache {
     /// Reads and checks an entry. A hit refreshes its modification time (best effort).
     pub fn read(&self, slot: Slot, key: &Key) -> Lookup {
         let path = self.entry_path(slot, key);
-        let bytes = match fs::read(&path) {
+        let bytes = match read_entry(&path, slot, key) {
             Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Lookup::Miss,
-            Err(e) => return Lookup::Corrupt(format!("cannot read: {e}")),
+            Err(EntryError::Missing) => return Lookup::Miss,
+            Err(EntryError::Bad(reason)) => return Lookup::Corrupt(reason),
         };
         match check(&bytes, Some((slot, key)), true) {
             Ok(()) => {
@@ -364,6 +364,35 @@ impl Cache {
 
 /// A temporary file of an unfinished write: `cubist_io::write_atomically`'s, or the `.tmp-`
 /// names of earlier builds.
+enum EntryError {
+    Missing,
+    Bad(String),
+}
+
+/// An entry's bytes, its header checked against the file's size before the payload is read,
+/// so an entry whose size disagrees with its header (truncated, extended, or not an entry at
+/// all) is refused without reading it into memory.
+fn read_entry(path: &Path, slot: Slot, key: &Key) -> Result<Vec<u8>, EntryError> {
+    use std::io::Read;
+    let bad = |e: std::io::Error| EntryError::Bad(format!("cannot read: {e}"));
+    let mut file = match fs::File::open(path) {
+        Ok(f) => f,
+        // Under a cache directory that cannot exist (a file in its path) nothing is cached.
+        Err(e) if matches!(e.kind(), std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory) => {
+            return Err(EntryError::Missing);
+        }
+        Err(e) => return Err(bad(e)),
+    };
+    let len = file.metadata().map_err(bad)?.len();
+    let mut header = vec![0u8; HEADER_BYTES.min(len as usize)];
+    file.read_exact(&mut header).map_err(bad)?;
+    check_header(&header, Some((slot, key)), len).map_err(EntryError::Bad)?;
+    let mut bytes = Vec::with_capacity(len as usize);
+    bytes.extend_from_slice(&header);
+    file.take(len - HEADER_BYTES as u64).read_to_end(&mut bytes).map_err(bad)?;
+    Ok(bytes)
+}
+
 fn is_temporary(name: &str) -> bool {
     (name.starts_with(".cubist-") && name.ends_with(".tmp")) || name.starts_with(OLD_TMP_PREFIX)
 }

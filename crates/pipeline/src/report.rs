@@ -71,7 +71,7 @@ pub struct StageReport {
     pub wall_s: f64,
     /// CPU time of the whole process over the same span, seconds.
     pub cpu_s: Option<f64>,
-    /// Peak resident memory during the stage, bytes (process-wide; see `measure`).
+    /// Peak resident memory of the process during the stage, bytes (see `measure`).
     pub peak_rss_bytes: Option<u64>,
     /// Counts.
     pub counts: Counts,
@@ -122,7 +122,8 @@ pub struct RunReport {
     pub wall_s: f64,
     /// CPU time of the whole run, seconds.
     pub cpu_s: Option<f64>,
-    /// Peak resident memory of the process, bytes.
+    /// Peak resident memory of the process (its high-water mark, never reset: what
+    /// `/usr/bin/time -v` reports), bytes.
     pub peak_rss_bytes: Option<u64>,
 }
 

@@ -130,7 +130,7 @@ pub fn run(config: &Config, options: &RunOptions, observer: &mut dyn Observer) -
     if exec.cache_enabled {
         exec.cache.remove_stale_temporaries();
     }
-    let prepare_s = started.stop().wall_s;
+    let prepare_s = started.elapsed_s();
 
     let target = options.until.unwrap_or(Stage::Write);
     exec.ensure(target)?;
@@ -140,7 +140,8 @@ pub fn run(config: &Config, options: &RunOptions, observer: &mut dyn Observer) -
         .map(|&s| exec.reports[s.index()].take().unwrap_or_else(|| StageReport::skipped(s)))
         .collect();
     let total = started.stop();
-    let peak = stages.iter().filter_map(|s| s.peak_rss_bytes).max().or(total.peak_rss_bytes);
+    // The process's own high-water mark: what `/usr/bin/time -v` and a scheduler see.
+    let peak = total.peak_rss_bytes;
     Ok(RunReport {
         config: config.path.clone(),
         input,
@@ -229,16 +230,23 @@ impl Exec<'_> {
         }
         let key = self.key(stage);
         let forced = self.options.force || self.options.from.is_some_and(|f| stage >= f);
-        let must_be_cached = self.options.from.is_some_and(|f| stage < f);
+        // An uncached stage before `--from` (the load) is recomputed: it is never stored.
+        let must_be_cached = self.options.from.is_some_and(|f| stage < f) && stage.is_cached();
         let mut status =
             if stage.is_cached() && self.cache_enabled { CacheStatus::Miss } else { CacheStatus::Uncached };
 
         if stage.is_cached() && self.cache_enabled && !forced {
+            let lookup = self.cache.read(stage.slot(), &key);
+            if matches!(lookup, Lookup::Hit(_)) {
+                for &dep in stage.decode_deps() {
+                    self.ensure(dep)?;
+                }
+            }
             self.observer.stage_started(stage, false);
-            let probe = Probe::start();
+            let probe = Probe::sampled();
             let path = self.cache.entry_path(stage.slot(), &key);
-            let found = match self.cache.read(stage.slot(), &key) {
-                Lookup::Hit(payload) => match stages::decode(stage, &payload) {
+            let found = match lookup {
+                Lookup::Hit(payload) => match stages::decode(stage, &payload, &self.decode_inputs(stage)) {
                     Ok(a) => Ok(a),
                     Err(reason) => Err(Some(reason)),
                 },
@@ -280,7 +288,7 @@ impl Exec<'_> {
             self.ensure(dep)?;
         }
         self.observer.stage_started(stage, true);
-        let probe = Probe::start();
+        let probe = Probe::sampled();
         let mut artifact = self.compute(stage)?;
         // A stage carries its inputs' warnings too, so a later run that reads only this
         // stage from the cache still reports them.
@@ -293,16 +301,27 @@ impl Exec<'_> {
         let faces_in = deps.first().and_then(|d| self.memo[d.index()].as_ref()).and_then(stages::faces_of);
         let counts = stages::counts(&artifact, faces_in);
         if stage.is_cached() && self.cache_enabled {
-            let payload = stages::encode(&artifact, &counts);
+            for &dep in stage.decode_deps() {
+                self.ensure(dep)?;
+            }
+            let payload = stages::encode(&artifact, &counts, &self.decode_inputs(stage));
             if let Err(e) = self.cache.write(stage.slot(), &key, &payload) {
-                self.warn(format!("could not cache the {stage} stage: {e}"));
+                // One warning, then the run goes on without the cache (a full or read-only
+                // filesystem fails every later write the same way).
+                self.warn(format!(
+                    "could not cache the {stage} stage ({e}); caching is skipped for the rest of this run"
+                ));
+                self.cache_enabled = false;
             }
-            if let Artifact::Loaded(m) = &artifact {
-                let mut w = Writer::default();
-                w.u64(m.n_vertices() as u64);
-                w.u64(m.n_faces() as u64);
-                let _ = self.cache.write(INFO_SLOT, &key, &w.buf);
-            }
+        }
+        if let Artifact::Loaded(m) = &artifact
+            && self.cache_enabled
+        {
+            // The input's counts, so that a later run checks its config without parsing.
+            let mut w = Writer::default();
+            w.u64(m.n_vertices() as u64);
+            w.u64(m.n_faces() as u64);
+            let _ = self.cache.write(INFO_SLOT, &key, &w.buf);
         }
         let m = probe.stop();
         self.finish(stage, artifact, counts, status, m)
@@ -315,6 +334,11 @@ impl Exec<'_> {
             dir: self.cache.dir().to_path_buf(),
             what,
         }
+    }
+
+    /// The artifacts a cached entry of `stage` is encoded against (all computed by then).
+    fn decode_inputs(&self, stage: Stage) -> Vec<&Artifact> {
+        stage.decode_deps().iter().filter_map(|d| self.memo[d.index()].as_ref()).collect()
     }
 
     fn dep(&self, stage: Stage) -> Result<&Artifact, Error> {
@@ -424,6 +448,10 @@ impl Exec<'_> {
         }
         self.reports[stage.index()] = Some(report);
         self.memo[stage.index()] = Some(artifact);
+        if stage == Stage::Clean {
+            // Only the clean stage reads the input mesh; free it for the stages that follow.
+            self.memo[Stage::Load.index()] = None;
+        }
         if self.config.spec.checks.strict && !warnings.is_empty() {
             return Err(Error::Suspect { stage, warnings });
         }

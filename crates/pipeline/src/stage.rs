@@ -73,9 +73,24 @@ impl Stage {
         }
     }
 
-    /// Whether the stage's output goes to the cache.
+    /// Whether the stage's output goes to the cache. Not the load stage's: parsing the input
+    /// again is faster than reading a copy of it back (the input's content hash is in every
+    /// key, so the parse gives the same mesh), and not the write stage's, whose output is the
+    /// file.
     pub fn is_cached(self) -> bool {
-        self != Stage::Write
+        !matches!(self, Stage::Load | Stage::Write)
+    }
+
+    /// The stages whose outputs a cached entry of this one is decoded against: an entry holds
+    /// only what its inputs do not (an unchanged clean refers to the input; the decimation's
+    /// records and the full-resolution results take their rest positions or faces from the
+    /// cleaned mesh), which keeps the cache at a fraction of the input's size per stage.
+    pub fn decode_deps(self) -> &'static [Stage] {
+        match self {
+            Stage::Clean => &[Stage::Load],
+            Stage::Decimate | Stage::Upsample | Stage::Refine => &[Stage::Clean],
+            Stage::Load | Stage::Stylize | Stage::Write => &[],
+        }
     }
 
     /// Version of the stage's cached payload *and* of its algorithm's output: bump it when
@@ -84,10 +99,10 @@ impl Stage {
     pub fn format_version(self) -> u32 {
         match self {
             Stage::Load => 1,
-            Stage::Clean => 1,
-            Stage::Decimate => 1,
+            Stage::Clean => 2,
+            Stage::Decimate => 2,
             Stage::Stylize => 1,
-            Stage::Upsample => 1,
+            Stage::Upsample => 2,
             Stage::Refine => 1,
             Stage::Write => 1,
         }

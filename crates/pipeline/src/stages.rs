@@ -89,22 +89,29 @@ pub fn params_bytes(stage: Stage, spec: &Spec) -> Vec<u8> {
     }
 }
 
-/// Encodes a cacheable artifact.
-pub fn encode(a: &Artifact, counts: &Counts) -> Vec<u8> {
+/// Encodes a cacheable artifact. `inputs` are the artifacts of [`Stage::decode_deps`] of
+/// its stage, in order; what they already hold is not stored again (see there).
+pub fn encode(a: &Artifact, counts: &Counts, inputs: &[&Artifact]) -> Vec<u8> {
     let mut w = Writer::default();
     w.json(counts);
+    // The mesh every later stage's rest shape or faces come from.
+    let cleaned = match inputs.first() {
+        Some(Artifact::Cleaned { mesh, .. }) => Some(mesh),
+        _ => None,
+    };
     match a {
         Artifact::Loaded(m) => w.mesh(m),
         Artifact::Cleaned { mesh, report } => {
-            w.mesh(mesh);
+            let same = matches!(inputs.first(), Some(Artifact::Loaded(input)) if input == mesh);
+            w.u64(u64::from(!same));
+            if !same {
+                w.mesh(mesh);
+            }
             w.json(report);
         }
         Artifact::Decimated { coarse, history, report } => {
             w.mesh(coarse);
-            let mut h = Vec::new();
-            // Writing into a Vec cannot fail.
-            let _ = history.write_to(&mut h);
-            w.bytes(&h);
+            w.history(history, cleaned, coarse);
             w.json(report);
         }
         Artifact::Stylized { positions, report } => {
@@ -112,7 +119,13 @@ pub fn encode(a: &Artifact, counts: &Counts) -> Vec<u8> {
             w.json(report);
         }
         Artifact::Upsampled { mesh, report } | Artifact::Refined { mesh, report } => {
-            w.mesh(mesh);
+            let same_faces = cleaned.is_some_and(|c| c.faces() == mesh.faces());
+            w.u64(u64::from(!same_faces));
+            if same_faces {
+                w.positions(mesh.positions());
+            } else {
+                w.mesh(mesh);
+            }
             w.json(report);
         }
         Artifact::Written { .. } => {}
@@ -120,19 +133,43 @@ pub fn encode(a: &Artifact, counts: &Counts) -> Vec<u8> {
     w.buf
 }
 
-/// Decodes `stage`'s payload.
+/// Decodes `stage`'s payload against the artifacts of its [`Stage::decode_deps`].
 ///
 /// # Errors
 /// What is inconsistent, as text (the caller treats it as a corrupt entry).
-pub fn decode(stage: Stage, payload: &[u8]) -> Result<(Artifact, Counts), String> {
+pub fn decode(stage: Stage, payload: &[u8], inputs: &[&Artifact]) -> Result<(Artifact, Counts), String> {
     let mut r = Reader::new(payload);
     let counts: Counts = serde_json::from_value(r.json()?).map_err(|e| format!("invalid counts: {e}"))?;
+    let cleaned = match inputs.first() {
+        Some(Artifact::Cleaned { mesh, .. }) => Some(mesh),
+        _ => None,
+    };
+    let needs_cleaned =
+        || cleaned.ok_or_else(|| format!("internal: the {stage} entry needs the cleaned mesh"));
+    // A full-resolution mesh: its positions, on the cleaned mesh's faces unless it stores its own.
+    let full_mesh = |r: &mut Reader| -> Result<TriMesh, String> {
+        if r.u64()? == 1 {
+            return r.mesh();
+        }
+        let positions = r.positions()?;
+        TriMesh::new(positions, needs_cleaned()?.faces().to_vec()).map_err(|e| format!("invalid mesh: {e}"))
+    };
     let a = match stage {
         Stage::Load => Artifact::Loaded(r.mesh()?),
-        Stage::Clean => Artifact::Cleaned { mesh: r.mesh()?, report: r.json()? },
+        Stage::Clean => {
+            let mesh = if r.u64()? == 1 {
+                r.mesh()?
+            } else {
+                match inputs.first() {
+                    Some(Artifact::Loaded(m)) => m.clone(),
+                    _ => return Err("internal: the clean entry needs the loaded mesh".into()),
+                }
+            };
+            Artifact::Cleaned { mesh, report: r.json()? }
+        }
         Stage::Decimate => {
             let coarse = r.mesh()?;
-            let history = History::from_bytes(r.bytes()?).map_err(|e| e.to_string())?;
+            let history = r.history(needs_cleaned()?, &coarse)?;
             if history.n_coarse_faces() != coarse.n_faces()
                 || history.n_coarse_vertices() != coarse.n_vertices()
             {
@@ -141,8 +178,8 @@ pub fn decode(stage: Stage, payload: &[u8]) -> Result<(Artifact, Counts), String
             Artifact::Decimated { coarse, history, report: r.json()? }
         }
         Stage::Stylize => Artifact::Stylized { positions: r.positions()?, report: r.json()? },
-        Stage::Upsample => Artifact::Upsampled { mesh: r.mesh()?, report: r.json()? },
-        Stage::Refine => Artifact::Refined { mesh: r.mesh()?, report: r.json()? },
+        Stage::Upsample => Artifact::Upsampled { mesh: full_mesh(&mut r)?, report: r.json()? },
+        Stage::Refine => Artifact::Refined { mesh: full_mesh(&mut r)?, report: r.json()? },
         Stage::Write => return Err("the write stage is not cached".into()),
     };
     r.finish()?;
