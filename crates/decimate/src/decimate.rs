@@ -75,6 +75,7 @@
 use cubist_mesh::geometry::Aabb;
 use cubist_mesh::math::{Vec3, add, cross, dot, normalized, scale, sub};
 use cubist_mesh::{Collapse, History, RemovedFace, TriMesh};
+use rayon::prelude::*;
 use wide::u32x8;
 
 use crate::adjacency::Adjacency;
@@ -84,7 +85,6 @@ use crate::guards::{self, FaceCheck, Guard, Marks};
 use crate::prefetch::prefetch;
 use crate::quadric::{Quadric, QuadricX4};
 use crate::queue::{Candidate, Queue};
-use crate::sweep::map_in_order;
 use crate::vertex::{MASKED_FAN_MAX, UNKNOWN_FAN, Vertex};
 use crate::{Error, Params, Rejections, Report, StopReason};
 
@@ -311,20 +311,10 @@ fn count(r: &mut Rejections, g: Guard) {
     }
 }
 
-/// Rounds a normalised coordinate to the frame grid, to the nearest grid point with ties
-/// away from zero (as `f64::round`). Without SSE4.1 in the target `f64::round` is a call into
-/// libm, made nine times per sample by the polish; adding a signed half and truncating
-/// through an integer gives the same result (zero's sign included) for the `|y| <= 2^39`
-/// of a normalised coordinate, and `f64::round` serves the rest (and NaN).
+/// Rounds a normalised coordinate to the frame grid (ties away from zero).
 #[inline]
 fn to_grid(x: f64) -> f64 {
-    let y = x / FRAME_GRID;
-    let r = if y.abs() < (1u64 << 51) as f64 {
-        ((y + 0.5f64.copysign(y)) as i64 as f64).copysign(y)
-    } else {
-        y.round()
-    };
-    r * FRAME_GRID
+    (x / FRAME_GRID).round() * FRAME_GRID
 }
 
 /// The normalised frame (see the module doc): the bounding box's centre and diagonal.
@@ -388,7 +378,8 @@ impl State {
         let frame = Frame::of(mesh);
         let prefetch_ahead = n >= PREFETCH_FROM;
         let positions = mesh.positions();
-        let pos: Vec<Vec3> = map_in_order(n, 1024, || (), |_, v| frame.to_frame(positions[v]));
+        let pos: Vec<Vec3> =
+            (0..n).into_par_iter().with_min_len(1024).map(|v| frame.to_frame(positions[v])).collect();
 
         // Faces with a repeated corner have no edges to collapse; they are kept as they are and
         // their corners locked.
@@ -404,7 +395,7 @@ impl State {
         let adj = Adjacency::new(n, &faces, |fi| repeated(&faces[fi]));
 
         // Each vertex record on its own, in parallel: position, flags and the fan's analysis.
-        let mut verts: Vec<Vertex> = map_in_order(n, 1024, Fan::default, |fan, v| {
+        let mut verts: Vec<Vertex> = (0..n).into_par_iter().with_min_len(1024).map_init(Fan::default, |fan, v| {
             // The fan analysis reads the faces only.
             if prefetch_ahead {
                 prefetch_faces_ahead(&adj, &faces, in_order(n), v);
@@ -424,7 +415,7 @@ impl State {
                 first_above,
                 ..Vertex::default()
             }
-        });
+        }).collect();
 
         // The face quadrics (each face's plane weighted by its area [GH97, section 5 / 6.2]),
         // scattered to the corners in face order: each vertex sums its faces in increasing
@@ -509,17 +500,15 @@ impl State {
     fn initial_queue(&self) -> Queue {
         const BLOCK: usize = 4096;
         let n = self.verts.len();
-        let blocks: Vec<Vec<Candidate>> = map_in_order(
-            n.div_ceil(BLOCK),
-            1,
-            || (),
-            |_, b| {
+        let blocks: Vec<Vec<Candidate>> = (0..n.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| {
                 // A closed mesh has three edges per vertex.
                 let mut out = Vec::with_capacity(3 * BLOCK);
                 self.plan_sweep(in_order(n), b * BLOCK..n.min((b + 1) * BLOCK), &mut out);
                 out
-            },
-        );
+            })
+            .collect();
         Queue::from_blocks(&blocks)
     }
 
@@ -1324,32 +1313,6 @@ fn union(parent: &mut [u32], a: u32, b: u32) -> bool {
 mod tests {
     use super::*;
     use cubist_mesh::shapes;
-
-    #[test]
-    fn to_grid_rounds_as_f64_round() {
-        for &y in &[
-            0.0,
-            -0.0,
-            0.3,
-            -0.3,
-            0.5,
-            -0.5,
-            1.5,
-            -2.5,
-            2.4999999,
-            7.0,
-            -7.75,
-            1e12 + 0.5,
-            3e15,
-            -4.7e15,
-            1e300,
-        ] {
-            let x = y * FRAME_GRID;
-            let want = (x / FRAME_GRID).round() * FRAME_GRID;
-            assert_eq!(to_grid(x).to_bits(), want.to_bits(), "{y}");
-        }
-        assert!(to_grid(f64::NAN).is_nan());
-    }
 
     /// Mean distance from `full`'s vertices to the nearest face of `coarse` (brute force).
     fn mean_distance(full: &TriMesh, coarse: &TriMesh) -> f64 {

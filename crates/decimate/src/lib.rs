@@ -57,7 +57,6 @@ mod prefetch;
 pub mod quadric;
 mod queue;
 mod report;
-mod sweep;
 #[cfg(test)]
 mod testing;
 mod vertex;

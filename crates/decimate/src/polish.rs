@@ -16,7 +16,7 @@
 //! carries, with `mu = 0.1`. The point-to-plane residual leaves tangential motion to the
 //! regulariser, so vertices slide across the surface only as far as they must.
 //!
-//! One round: match (four candidate faces at a time, `closest.rs`), then a block-Jacobi preconditioned conjugate-gradient solve (15-18
+//! One round: match (`closest.rs`), then a block-Jacobi preconditioned conjugate-gradient solve (15-18
 //! iterations on igea-loop-1m; sequential sums, so the bits do not depend on the thread
 //! count). A move that fails the decimator's own face guard (`guards::FaceCheck`) with a turn
 //! limit of [`MAX_TURN_DEG`] and its `min_quality` is undone for the face's corners, until no
@@ -38,8 +38,7 @@
 
 use cubist_mesh::math::{SymAdjugate, Vec3, add, cross, dot, norm, normalized, scale, sub};
 
-use crate::branch_free::select;
-use crate::closest::{FourFaces, closest_of_four};
+use crate::closest::closest_on_triangle;
 use crate::guards::FaceCheck;
 
 /// Weight of the pull towards the quadric positions, relative to each vertex's share of the
@@ -217,39 +216,18 @@ impl System {
                 Row { corners: *f, points, normal, m: [[0.0; 3]; 3], r: [0.0; 3] }
             })
             .collect();
-        // Each vertex's faces four at a time, for `closest_of_four`.
         let (around_start, around) = around;
-        let mut fours = Vec::with_capacity(around.len().div_ceil(4) + around_start.len());
-        let mut fours_start = Vec::with_capacity(around_start.len());
-        for span in around_start.windows(2) {
-            fours_start.push(fours.len() as u32);
-            for ids in around[span[0] as usize..span[1] as usize].chunks(4) {
-                fours.push(FourFaces::new(ids, |s| rows[s as usize].points));
-            }
-        }
-        fours_start.push(fours.len() as u32);
         for &Sample { p, w, vertex } in samples {
-            // The first face with the least distance, in the fan's order: the first lane
-            // always, then any lane strictly closer. Without branches (which lane wins is
-            // anyone's guess), over all four lanes of each group: the lanes past its faces
-            // repeat its last face, at the same distance, so they never win.
-            let (f0, f1) = (fours_start[vertex as usize], fours_start[vertex as usize + 1]);
-            if f0 == f1 {
-                continue;
-            }
-            let (mut best, mut s, mut beta, mut first) = (0.0, 0u32, [0.0; 3], true);
-            for four in &fours[f0 as usize..f1 as usize] {
-                let (d2, bary) = closest_of_four(p, four);
-                for lane in 0..4 {
-                    let take = first | (d2[lane] < best);
-                    first = false;
-                    best = if take { d2[lane] } else { best };
-                    s = select(take, four.ids[lane], s);
-                    for (b, coords) in beta.iter_mut().zip(&bary) {
-                        *b = if take { coords[lane] } else { *b };
-                    }
+            // The first face with the least distance, in the fan's order.
+            let fan = &around[around_start[vertex as usize] as usize..around_start[vertex as usize + 1] as usize];
+            let mut best: Option<(f64, u32, [f64; 3])> = None;
+            for &fi in fan {
+                let (d2, bary) = closest_on_triangle(p, rows[fi as usize].points);
+                if best.is_none_or(|(least, _, _)| d2 < least) {
+                    best = Some((d2, fi, bary));
                 }
             }
+            let Some((_, s, beta)) = best else { continue };
             let Row { normal, m, r, .. } = &mut rows[s as usize];
             let np = dot(*normal, p);
             for k in 0..3 {
