@@ -145,29 +145,6 @@ fn quality(n: Vec3, l: f64) -> f64 {
     if l > 0.0 { 2.0 * 3f64.sqrt() * dot(n, n).sqrt() / l } else { 0.0 }
 }
 
-/// `Some(x < c * sqrt(y))` when the squares `x^2` and `c^2 y` decide it, for `x > 0`, `c > 0`
-/// and `y >= 0`: when they are more than a relative `1e-9` apart (rounding moves either by
-/// ~1e-16) and in the normal range. `None` otherwise, for the caller to compute the
-/// expression as written: so the result has the bits of the square-root form, which the face
-/// checks took one or two of per face, whose latency the samples of `evaluate` showed waiting.
-#[inline]
-fn by_squares(x: f64, c: f64, y: f64) -> Option<bool> {
-    const SLACK: f64 = 1e-9;
-    /// Far from the subnormals and from overflow, where the squares keep full precision.
-    const RANGE: std::ops::Range<f64> = 1e-280..1e280;
-    let (xx, cy) = (x * x, c * c * y);
-    if !(x > 0.0 && c >= 1e-100 && RANGE.contains(&xx) && RANGE.contains(&cy)) {
-        return None;
-    }
-    if xx > cy * (1.0 + SLACK) {
-        Some(false)
-    } else if xx < cy * (1.0 - SLACK) {
-        Some(true)
-    } else {
-        None
-    }
-}
-
 /// The geometric guard on each face that survives a collapse but has a corner moved.
 #[derive(Debug, Clone, Copy)]
 pub struct FaceCheck {
@@ -197,17 +174,12 @@ impl FaceCheck {
         if l1.is_nan() || l1 <= 0.0 {
             return Err(Guard::Sliver);
         }
-        let (d, c, l01) = (dot(n0, n1), self.cos_max_turn, l0 * l1);
-        if l0 > 0.0 && by_squares(d, c, l01).unwrap_or_else(|| d < c * l01.sqrt()) {
+        if l0 > 0.0 && dot(n0, n1) < self.cos_max_turn * (l0 * l1).sqrt() {
             return Err(Guard::NormalFlip);
         }
         if self.min_quality > 0.0 {
-            // `quality < min_quality` is `min_quality * l > sqrt(12 l1)` when `l > 0`.
-            let (m, l) = (self.min_quality, edge_squares(after[0], after[1], after[2]));
-            let poor = by_squares(m * l, 1.0, 12.0 * l1).map(|less| !less);
-            if poor.unwrap_or_else(|| quality(n1, l) < m)
-                && quality(n1, l) < quality(n0, edge_squares(before[0], before[1], before[2]))
-            {
+            let q1 = quality(n1, edge_squares(after[0], after[1], after[2]));
+            if q1 < self.min_quality && q1 < quality(n0, edge_squares(before[0], before[1], before[2])) {
                 return Err(Guard::Sliver);
             }
         }
@@ -227,87 +199,6 @@ mod tests {
         assert_eq!(check.check(before, [[1.0, 1.0, 0.0], before[1], before[2]]), Err(Guard::NormalFlip));
         assert_eq!(check.check(before, [[0.5, 0.5, 0.0], before[1], before[2]]), Err(Guard::Sliver));
         assert_eq!(check.check(before, [[0.49, 0.49, 0.0], before[1], before[2]]), Err(Guard::Sliver));
-    }
-
-    /// [`FaceCheck::check`] as it was written before [`by_squares`]: every square root taken.
-    fn reference_check(check: &FaceCheck, before: [Vec3; 3], after: [Vec3; 3]) -> Result<(), Guard> {
-        let quality = |[p0, p1, p2]: [Vec3; 3], n: Vec3| {
-            let l = edge_squares(p0, p1, p2);
-            if l > 0.0 { 2.0 * 3f64.sqrt() * dot(n, n).sqrt() / l } else { 0.0 }
-        };
-        let n0 = normal(before[0], before[1], before[2]);
-        let n1 = normal(after[0], after[1], after[2]);
-        let (l0, l1) = (dot(n0, n0), dot(n1, n1));
-        if l1.is_nan() || l1 <= 0.0 {
-            return Err(Guard::Sliver);
-        }
-        if l0 > 0.0 && dot(n0, n1) < check.cos_max_turn * (l0 * l1).sqrt() {
-            return Err(Guard::NormalFlip);
-        }
-        if check.min_quality > 0.0 {
-            let q1 = quality(after, n1);
-            if q1 < check.min_quality && q1 < quality(before, n0) {
-                return Err(Guard::Sliver);
-            }
-        }
-        Ok(())
-    }
-
-    #[test]
-    fn face_check_matches_the_square_root_form_at_its_thresholds() {
-        let mut next = crate::testing::uniform(0x2545_f491_4f6c_dd1d);
-        // A random similarity (rotation, scale over 20 orders of magnitude, shift) applied to
-        // a constructed pair, so that the rounding of every step varies.
-        let mut cases = 0;
-        let mut decided = [0usize; 3];
-        for turn_deg in [30.0, 60.0, 89.9, 90.0, 120.0, 179.0] {
-            let check = FaceCheck { cos_max_turn: f64::to_radians(turn_deg).cos(), min_quality: 0.1 };
-            // The height at which the isosceles triangle of base 1 has quality 0.1.
-            let q = |h: f64| 2.0 * 3f64.sqrt() * h / (1.5 + 2.0 * h * h);
-            let (mut lo, mut hi) = (0.0, 0.5);
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if q(mid) < 0.1 { lo = mid } else { hi = mid }
-            }
-            for delta in
-                [0.0, 1e-16, -1e-16, 1e-13, -1e-13, 1e-10, -1e-10, 1e-8, -1e-8, 1e-4, -1e-4, 0.3, -0.3]
-            {
-                for _ in 0..40 {
-                    let (ax, ay, az) = (next() * 6.3, next() * 6.3, next() * 6.3);
-                    let scale = 10f64.powf(next() * 20.0 - 10.0);
-                    let shift = [next() - 0.5, next() - 0.5, next() - 0.5].map(|x| x * scale * 4.0);
-                    let place = |p: Vec3| {
-                        let (s, c) = ax.sin_cos();
-                        let p = [p[0], c * p[1] - s * p[2], s * p[1] + c * p[2]];
-                        let (s, c) = ay.sin_cos();
-                        let p = [c * p[0] + s * p[2], p[1], -s * p[0] + c * p[2]];
-                        let (s, c) = az.sin_cos();
-                        let p = [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]];
-                        [0, 1, 2].map(|k| p[k] * scale + shift[k])
-                    };
-                    let before = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-                    // A normal turn of `turn_deg (1 + delta)`.
-                    let t = f64::to_radians(turn_deg * (1.0 + delta));
-                    let turned = [before[0], before[1], [0.0, t.cos(), t.sin()]];
-                    // A quality of about 0.1 (1 + delta), the apex moved in the plane.
-                    let h = lo * (1.0 + delta);
-                    let squashed = [before[0], before[1], [0.5, h, 0.0]];
-                    for after in [turned, squashed] {
-                        let (b, a) = (before.map(place), after.map(place));
-                        let got = check.check(b, a);
-                        assert_eq!(got, reference_check(&check, b, a), "turn {turn_deg} delta {delta}");
-                        decided[match got {
-                            Ok(()) => 0,
-                            Err(Guard::NormalFlip) => 1,
-                            _ => 2,
-                        }] += 1;
-                        cases += 1;
-                    }
-                }
-            }
-        }
-        // Both thresholds were crossed, on both sides.
-        assert!(decided.iter().all(|&n| n > 100), "{decided:?} of {cases}");
     }
 
     #[test]
