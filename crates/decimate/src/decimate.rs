@@ -83,7 +83,7 @@ use crate::branch_free::{Compact, corner_of, holds, select};
 use crate::cells::Cells;
 use crate::guards::{self, FaceCheck, Guard, Marks};
 use crate::prefetch::prefetch;
-use crate::quadric::{Quadric, QuadricX4};
+use crate::quadric::Quadric;
 use crate::queue::{Candidate, Queue};
 use crate::vertex::{MASKED_FAN_MAX, UNKNOWN_FAN, Vertex};
 use crate::{Error, Params, Rejections, Report, StopReason};
@@ -513,41 +513,20 @@ impl State {
     }
 
     /// The queue entries of the edges from `v` to each of `us`, in order, to `push`; none for
-    /// an edge that may never collapse (a locked endpoint, or both pinned). The quadric sums,
-    /// minimisers and costs are computed four edges at a time (`QuadricX4`, the scalar bits in
-    /// each lane); an edge placed otherwise than at its minimiser takes [`State::plan`].
-    ///
-    /// Planned one at a time, these were 13 % of rocker-arm's instructions at 1 % (the
-    /// re-queued edges of every collapse and the first candidates).
+    /// an edge that may never collapse (a locked endpoint, or both pinned).
     #[inline]
     fn candidates_to(&self, v: u32, us: &[u32], mut push: impl FnMut(Candidate)) {
-        let record = &self.verts[v as usize];
-        if record.locked {
+        if self.verts[v as usize].locked {
             return;
         }
-        for four in us.chunks(4) {
-            // Lanes past the last edge repeat it.
-            let lane = |l: usize| four[l.min(four.len() - 1)] as usize;
-            let sums = QuadricX4::sums(&record.q, std::array::from_fn(|l| &self.verts[lane(l)].q));
-            let (at, optimal) = sums.minimizers();
-            let costs = sums.evals(at).to_array();
-            for (l, &u) in four.iter().enumerate() {
-                let (a, b) = if v < u { (v, u) } else { (u, v) };
-                let (ra, rb) = (&self.verts[a as usize], &self.verts[b as usize]);
-                if ra.locked || rb.locked {
-                    continue;
-                }
-                let cost = if self.optimal_placement && optimal >> l & 1 != 0 && !ra.pinned && !rb.pinned {
-                    costs[l]
-                } else {
-                    match self.plan(a, b) {
-                        Some(plan) => plan.cost,
-                        None => continue,
-                    }
-                };
-                let stamp = self.adj.version(a as usize).wrapping_add(self.adj.version(b as usize));
-                push(Candidate::new(cost, a, b, stamp));
+        for &u in us {
+            let (a, b) = if v < u { (v, u) } else { (u, v) };
+            if self.verts[a as usize].locked || self.verts[b as usize].locked {
+                continue;
             }
+            let Some(plan) = self.plan(a, b) else { continue };
+            let stamp = self.adj.version(a as usize).wrapping_add(self.adj.version(b as usize));
+            push(Candidate::new(plan.cost, a, b, stamp));
         }
     }
 

@@ -50,7 +50,6 @@ mod closest;
 mod decimate;
 mod error;
 mod guards;
-mod lanes;
 mod params;
 mod polish;
 mod prefetch;
