@@ -1,7 +1,7 @@
 //! Decimation benchmark: `cargo bench -p cubist-decimate` (peak memory with
 //! `/usr/bin/time -v target/release/deps/decimate-*`).
 //!
-//! Runs the cases of issue 3 single-threaded (the decimator is sequential): igea-loop-1m.ply to
+//! Runs the comparison cases single-threaded (the decimator is sequential): igea-loop-1m.ply to
 //! 5k and 20k faces, stanford-bunny.obj and rocker-arm.obj to 1% of their faces, each the best
 //! of a few runs, and prints wall and CPU time of the `decimate` call alone (history included)
 //! with the report. Quality (Hausdorff) and the side-by-side with fast-simplification and

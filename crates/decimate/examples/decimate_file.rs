@@ -11,12 +11,7 @@
 //! (about a quarter of its time on this machine's virtual machine, where zeroing fresh pages
 //! is slow), later calls reuse pages the allocator already has. A library user decimating
 //! many meshes in one process sees the warm time, a command-line user the first.
-//! `calls_seconds` lists every call's time in order: the second call still faults in a fresh
-//! transparent huge page (one on rocker-arm at 1 %, 0-12 ms here depending on the host, see
-//! the allocator's note in the workspace's `Cargo.toml`), later calls none. Its allocations
-//! land a little differently from the first call's because mimalloc keeps the last empty
-//! page of each small size class after a call ("Why the second call's layout differs" in
-//! the crate's `PERFORMANCE.md`).
+//! `calls_seconds` lists every call's time in order.
 //!
 //! `scripts/compare_decimation.py` runs this; `cubist decimate` prints the same line.
 

@@ -104,7 +104,7 @@ impl Adjacency {
     /// Starts loading `vi`'s slot (and with it its version stamp) into the cache.
     #[inline]
     pub fn prefetch_slot(&self, vi: usize) {
-        crate::prefetch::prefetch(&self.slots[vi]);
+        crate::latency::prefetch(&self.slots[vi]);
     }
 
     /// Starts loading the first 16 entries of `vi`'s face list into the cache (reads its
@@ -113,8 +113,8 @@ impl Adjacency {
     pub fn prefetch_faces(&self, vi: usize) {
         let list = self.faces_of(vi);
         if let Some(last) = list.len().checked_sub(1) {
-            crate::prefetch::prefetch(&list[0]);
-            crate::prefetch::prefetch(&list[last.min(15)]);
+            crate::latency::prefetch(&list[0]);
+            crate::latency::prefetch(&list[last.min(15)]);
         }
     }
 

@@ -2,9 +2,8 @@
 //!
 //! Whether a face holds a vertex, where in the face it is, whether a neighbour was seen
 //! before: the answers follow the order in which the corners happen to be stored, which no
-//! branch predictor learns, and as branches they were most of the decimation's mispredicted
-//! branches (see "Mispredicted branches" in the crate's `PERFORMANCE.md`). These compute the
-//! answer with arithmetic instead.
+//! branch predictor learns; as branches they were most of the decimation's mispredicted
+//! branches. These compute the answer with arithmetic instead.
 
 /// `if c { a } else { b }` as arithmetic, which the compiler cannot turn back into a branch.
 #[inline]
@@ -28,7 +27,7 @@ pub fn corner_of(f: [u32; 3], v: u32) -> usize {
 /// A filter into a scratch list without a branch on the items: each pushed item is written
 /// to the next free place, and the place moves on only past a kept one. Pushed from plain
 /// loops (iterator adapters such as `flat_map` brought back the branches, and 2 % more
-/// instructions on rocker-arm).
+/// instructions).
 pub struct Compact<'a, T> {
     buf: &'a mut Vec<T>,
     n: usize,

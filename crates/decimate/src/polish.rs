@@ -219,7 +219,8 @@ impl System {
         let (around_start, around) = around;
         for &Sample { p, w, vertex } in samples {
             // The first face with the least distance, in the fan's order.
-            let fan = &around[around_start[vertex as usize] as usize..around_start[vertex as usize + 1] as usize];
+            let fan =
+                &around[around_start[vertex as usize] as usize..around_start[vertex as usize + 1] as usize];
             let mut best: Option<(f64, u32, [f64; 3])> = None;
             for &fi in fan {
                 let (d2, bary) = closest_on_triangle(p, rows[fi as usize].points);

@@ -23,22 +23,7 @@ pub struct Vertex {
     pub pinned: bool,
     /// On a boundary edge.
     pub boundary: bool,
-    /// For a vertex whose fan was a closed disk at the set-up: bit `2i` (`2i + 1`) is set when
-    /// the first (second) corner other than the vertex, in storage order, of the `i`-th face
-    /// of its list is a neighbour above it that the list meets there first, so the set-up's
-    /// candidates list its edges without searching (see `listed_above` in `decimate.rs`).
-    /// [`UNKNOWN_FAN`] for any other fan. It describes the fans of the set-up's mesh only.
-    /// The record had the room: it still takes two cache lines.
-    pub first_above: u32,
 }
-
-/// The most faces a [`Vertex::first_above`] mask covers: two bits a face.
-pub const MASKED_FAN_MAX: usize = (u32::BITS / 2) as usize;
-
-/// [`Vertex::first_above`] when the fan is not a closed disk of at most [`MASKED_FAN_MAX`]
-/// faces. No mask has every bit set: a closed disk of `MASKED_FAN_MAX` faces lists at most
-/// that many corners, half of its bits.
-pub const UNKNOWN_FAN: u32 = u32::MAX;
 
 // Two cache lines, as the doc says.
 const _: () = assert!(std::mem::size_of::<Vertex>() == 128);
