@@ -11,19 +11,23 @@
 //! > metrics", SIGGRAPH 1997.
 //!
 //! # Tour
-//! * [`quadric`]: the 4x4 error quadric and the optimal placement, also four at a time in
-//!   the lanes of `lanes` (the vector helpers it shares with `closest`).
-//! * `adjacency`: per-vertex face lists that grow in one pool as edges collapse.
-//! * `guards`: the checks that keep the result manifold and free of flips and slivers
-//!   (link condition, boundary bridges, tetrahedra, normal turn, face quality).
-//! * `queue`: the lazy-invalidation heap.
-//! * `cells`: the Morton-ordered cells of the local rounds, which decimate a large mesh cell
-//!   by cell before the global queue takes over (see `Params::exact_greedy`).
+//! The driver (`decimate`) reads as the algorithm box; each step is one named function in the
+//! module of its phase (`docs/decimation.md` maps them):
+//! * `setup`: the normalised frame, the vertex records, fan classification (`fan`) and the
+//!   vertex quadrics ([`quadric`]: the 4x4 error quadric and the optimal placement).
+//! * `plan`: a candidate's placement and cost, the one entry point `State::plan`.
+//! * `collapse`: the guards (`guards`: link condition, boundary bridges, tetrahedra, normal
+//!   turn, face quality), the collapse with its history record, the re-queueing.
+//! * `queue`: the lazy-invalidation radix heap; `adjacency`: per-vertex face lists in one
+//!   pool; `vertex`: the compact vertex record.
+//! * `rounds`: the local rounds over the Morton-ordered cells of `cells`, which decimate a
+//!   large mesh cell by cell before the global queue takes over (see `Params::exact_greedy`).
+//! * `latency`: prefetch hints and the warm-up of a collapse's surroundings;
+//!   `branch_free`: the corner tests without branches.
 //! * `polish`: the final fit of the coarse vertices to the input surface [Hoppe et al. 1993],
 //!   written into each vertex's last collapse record; `closest`: its closest points on
-//!   triangles, four at a time.
-//! * `decimate`: the driver; [`Params`], [`Report`], [`Error`]; `sweep`: its set-up's
-//!   parallel sweeps (on the calling thread when rayon's pool has one thread).
+//!   triangles.
+//! * [`Params`], [`Report`], [`Error`].
 //!
 //! Decisions are made in a normalised, grid-rounded frame, so the result does not depend on
 //! the mesh's scale, and the loop is sequential with a total order on candidates (the cells
