@@ -19,13 +19,10 @@ pub(crate) fn prefetch<T>(r: &T) {
     let _ = r;
 }
 
-/// The set-up's sweeps and the loop's pops prefetch ahead (`prefetch_sweep`,
-/// `State::prefetch_upcoming`) on meshes with at least this many vertices, those whose data
-/// outgrow the last-level cache: the size from which the local rounds run too. On a smaller mesh what they would
-/// prefetch comes from the L2 or L3 cache soon enough, and issuing the hints costs more than
-/// it spares. Rocker-arm at 1 %, rounds of A B B A processes of 20 calls (fastest / median
-/// call): 0.97x / 0.98x the time without the sweeps' prefetches (8 rounds), and then 0.97x /
-/// 0.95x without the pops' (6 rounds); the bunny at 1 % 0.96x / 0.96x without the pops'.
+/// The pops prefetch ahead on meshes with at least this many vertices, those whose data
+/// outgrow the last-level cache (the size from which the local rounds run too); on a smaller
+/// mesh the data come from the L2 or L3 cache soon enough and the hints cost more than they
+/// spare.
 pub(crate) const PREFETCH_FROM: usize = Local::DEFAULT.min_vertices;
 
 /// Candidates prefetched ahead of their pop (see [`State::prefetch_upcoming`]).
@@ -118,9 +115,7 @@ impl State {
     /// test for the faces on the edge was too long for the core's reorder window to keep the
     /// later faces' misses in flight, and each mispredicted test on a missing face serialised
     /// the faces after it. The corner after `v` in each of `v`'s faces is each neighbour once
-    /// (all but one on a boundary). Timed on igea-loop-1m: 0.49-0.56 s against 0.57-0.60 s
-    /// for the old loop (both with the stamps next to the slots, see `Adjacency::version`,
-    /// which took the touch from 0.66 to 0.55 s and the pops from 0.21 to 0.26 s).
+    /// (all but one on a boundary).
     #[inline]
     pub(crate) fn touch_surroundings(&self, a: u32, b: u32) {
         /// Longer fans are touched in part (this is only a warm-up).

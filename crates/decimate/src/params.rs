@@ -55,8 +55,7 @@ pub struct Params {
     /// accumulated planes is least, the fit moves it to bring the coarse *faces* closest to
     /// the input, which is what the Hausdorff distance measures. Default `true`: on the shared
     /// meshes at 2 % of the faces it lowers the mean distance from the input to the coarse
-    /// surface by 20-35 %, and on igea-loop-1m to 5000 faces it costs 1-2 % (min 1.751 s
-    /// against 1.737 s without, alternated).
+    /// surface by 20-35 % for 1-2 % of the time on the million-face scan.
     ///
     /// The fitted position goes into each vertex's last collapse record, so replaying the
     /// history still gives the coarse mesh exactly. The guards (normal turn, slivers) were
@@ -70,9 +69,8 @@ pub struct Params {
     /// in local rounds, cell by cell, each round up to a cost threshold, down to eight times
     /// the face target, and only the rest from the one global queue (see the `decimate`
     /// module). Greedy order is random in space and a large mesh's data do not fit in the
-    /// caches; the rounds keep each collapse's data in cache and took igea-loop-1m to 5000
-    /// faces from 1.24x fast-simplification's time to 0.78x (second calls in a process,
-    /// single-threaded), at the same Hausdorff means.
+    /// caches; the rounds keep each collapse's data in cache, at the same Hausdorff means
+    /// (see `docs/decimation.md`).
     pub exact_greedy: bool,
 }
 

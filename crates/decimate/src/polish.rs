@@ -21,17 +21,7 @@
 //! count). A move that fails the decimator's own face guard (`guards::FaceCheck`) with a turn
 //! limit of [`MAX_TURN_DEG`] and its `min_quality` is undone for the face's corners, until no
 //! face complains. Two rounds (matching again from the fitted positions)
-//! with 32 samples per coarse face gave rocker-arm at 1 % 0.2080 / 1.28 % (mean / max, below)
-//! against this one's 0.2147 / 1.54 %, for 140 ms instead of 40 on igea-loop-1m to 5000
-//! faces.
-//!
-//! Measured with `scripts/compare_decimation.py` (Hausdorff mean, full to coarse, % of the
-//! diagonal, before -> after): rocker-arm at 1 % 0.2993 -> 0.2147, the bunny at 1 % 0.1400 ->
-//! 0.1075, igea-loop-1m to 5000 faces 0.0221 -> 0.0192 and to 20000 0.0063 -> 0.0055; the
-//! maxima fell too (rocker-arm 2.12 -> 1.54). Cost on igea-loop-1m, single-threaded: 42 ms at 5000
-//! faces and 88 ms at 20000 when the set-up still scanned every input face for the alive ones;
-//! since it takes them from the survivors' fans, 1-2 % of the decimation (min 1.751 s against
-//! 1.737 s with `--no-polish`, alternated).
+//! cost 3.5x the time for a little closeness (`docs/decimation.md`).
 //!
 //! > [Hoppe et al. 1993] H. Hoppe, T. DeRose, T. Duchamp, J. McDonald, W. Stuetzle, "Mesh
 //! > optimization", SIGGRAPH 1993.

@@ -27,12 +27,9 @@ use crate::queue::{Candidate, Queue};
 use crate::setup::State;
 
 /// The local rounds run while the mesh has more than this many times the target's faces;
-/// the global queue makes the rest, in exact greedy order. With 4 the coarse-to-full
-/// Hausdorff maximum on igea-loop-1m came out above exact greedy's at most targets (geometric
-/// mean of the ratios to pymeshlab's over 4000-6000 faces 0.819 against 0.719, over
-/// 18000-22000 0.823 against 0.765, one target at 0.995); with 8 it was 0.766 and 0.777, the
-/// means unchanged, for 0-7 % more time (measured before the stashes, which changed the
-/// order of ties: 0.789 and 0.777 since).
+/// the global queue makes the rest, in exact greedy order: the last collapses shape the
+/// result, and with 4 the coarse-to-full Hausdorff maximum came out above exact greedy's at
+/// most targets on the million-face scan.
 pub(crate) const LOCAL_UNTIL: usize = 8;
 
 /// Each local round collapses up to this quantile of the current candidates' costs.
