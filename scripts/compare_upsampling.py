@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Quality of the pipeline (decimate to N faces, stylize, upsample) against stylizing the full
-mesh directly (issue 5).
+mesh directly.
 
 For each mesh and N, `cubist-upsample`'s `compare` example writes the direct result (cached)
 and the pipeline result, which share the full mesh's connectivity. This script then reports:

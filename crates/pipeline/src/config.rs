@@ -342,7 +342,7 @@ fn section_at(text: &str, offset: usize) -> Option<String> {
 mod tests {
     use super::*;
 
-    /// The smallest useful config, verbatim from issue 6.
+    /// The smallest useful config.
     const MINIMAL: &str = "[input]\npath = \"scan.ply\"\n[output]\npath = \"out/scan-cubic.ply\"\n[decimate]\ntarget_faces = 20000\n[stylize]\nlambda = 0.2\n";
 
     fn load(text: &str, overrides: &[&str]) -> Result<Config, Error> {

@@ -1,4 +1,4 @@
-//! Upsampling 5k faces back to the 1.07M-face igea-loop-1m.ply (issue 5's benchmark).
+//! Upsampling 5k faces back to the 1.07M-face igea-loop-1m.ply (the case users run).
 //!
 //! `CARGO_TARGET_DIR=/work/target-upsample cargo bench -p cubist-upsample --bench upsample`
 //!

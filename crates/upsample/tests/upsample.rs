@@ -1,4 +1,4 @@
-//! The upsampler's contract (issue 5): identity and affine deformations come back exactly,
+//! The upsampler's contract: identity and affine deformations come back exactly,
 //! rigid pieces stay rigid, and the output has the full mesh's faces and vertex order.
 
 #![allow(clippy::unwrap_used)] // test helpers outside #[test] functions
