@@ -14,10 +14,13 @@
 //! iteration costs one sparse product for `b` (parallel over rows) and one forward/backward
 //! substitution with three right-hand-side columns.
 //!
-//! The substitutions are our own loops over the factor's columns rather than faer's
+//! The substitutions are our own loops over the factor's supernodes rather than faer's
 //! `solve_in_place`: the three right-hand sides are stored interleaved (`[f64; 3]` per row,
-//! one cache line touched per update instead of three), the factor's row indices are copied
-//! to `u32` and its diagonal inverted once. The ordering (AMD, [`crate::dissection`]) numbers
+//! one cache line touched per update instead of three), the diagonal is inverted once, and
+//! each supernode (a run of columns sharing their rows below) is one block whose row indices
+//! are stored once and whose entries below are stored in row-major chunks of four columns,
+//! so that one row index and one load of that row's unknowns serve four columns held in
+//! registers (see [`Block`]). The ordering (AMD, [`crate::dissection`]) numbers
 //! two independent sets of subtrees of the elimination tree first, so the factor splits into
 //! halves `A`, `B` that never touch each other's rows and a rest `S` (the tree's top):
 //!
@@ -30,11 +33,14 @@
 //! other, so the result does not depend on the thread count. faer's own parallel
 //! substitution was measured 4-8x slower for three columns on this 2-core machine (issue 4).
 //!
-//! Tried and dropped: storing the row indices once per fundamental supernode (a run of
-//! columns sharing their rows below; 812,823 indices become 137,916 on bumpy.obj) with the
-//! same arithmetic order. The extra short loops per column cost more than the index traffic
-//! saves: the global step was 7-15% slower on bumpy.obj, one thread, run alternately. Also
-//! dropped: running `S` (1.07M of igea.ply's 7.2M entries with the halves balanced by
+//! The blocks change the order of the sums, so results differ from a column-by-column
+//! substitution by round-off. Measured against it (profile shares against the unchanged
+//! rotation fit, one thread): the solve 13% cheaper on bumpy.obj and 18% on igea.ply. Tried
+//! and dropped on the way: the row indices stored once per supernode but every column still
+//! walked on its own (7-15% slower: the extra short loops cost more than the index traffic
+//! saves), and blocks whose entries below were one row-major matrix walked four columns at a
+//! time (wide blocks' rows were then read from memory once per chunk: 15-30% slower than the
+//! column loops). Also dropped: running `S` (1.07M of igea.ply's 7.2M
 //! entries, see [`crate::dissection`]) on two threads in blocks of 128 columns (rows below
 //! each block split between the threads forward, columns split backward): igea's global step
 //! was 33.5-35.0 ms against 34.0-34.3 ms, alternated; the two threads already share one
@@ -67,13 +73,17 @@ pub struct GlobalSolver {
     pinned: Vec<(u32, [f64; 3])>,
     /// `-L_fp V_p` per row of the permuted system.
     constant: Vec<[f64; 3]>,
-    /// The strictly lower part of `F`, by columns: column `j` is
-    /// `col_ptr[j]..col_ptr[j + 1]` of `row_idx` and `values`, rows sorted; in the halves'
-    /// columns the entries from `col_mid[j]` on are the rows of `S`.
-    col_ptr: Vec<u32>,
-    col_mid: Vec<u32>,
-    row_idx: Vec<u32>,
-    values: Vec<f64>,
+    /// The factor's blocks (see [`Block`]), in column order; `A`'s, then `B`'s, then `S`'s.
+    blocks: Vec<Block>,
+    /// Where `B`'s and `S`'s blocks start in `blocks`.
+    b_blocks: usize,
+    s_blocks: usize,
+    /// The blocks' rows below their columns, sorted, concatenated.
+    rows: Vec<u32>,
+    /// The strictly lower triangles of the blocks' diagonal blocks, column by column.
+    diag: Vec<f64>,
+    /// The blocks' entries below their columns, row-major (one row's `w` entries together).
+    below: Vec<f64>,
     /// `1 / F_jj`.
     inv_diag: Vec<f64>,
     /// Sizes of the halves `A = 0..n_a` and `B = n_a..n_a + n_b`; the rest is `S` (all of the
@@ -139,10 +149,12 @@ impl GlobalSolver {
                 order: free,
                 pinned,
                 constant,
-                col_ptr: vec![0],
-                col_mid: Vec::new(),
-                row_idx: Vec::new(),
-                values: Vec::new(),
+                blocks: Vec::new(),
+                b_blocks: 0,
+                s_blocks: 0,
+                rows: Vec::new(),
+                diag: Vec::new(),
+                below: Vec::new(),
                 inv_diag: Vec::new(),
                 n_a: 0,
                 n_b: 0,
@@ -188,65 +200,56 @@ impl GlobalSolver {
             return Err(Error::Factorization("expected a supernodal factor".into()));
         };
         // Each supernode's values are one dense column-major block: its columns' diagonal
-        // block (lower triangle) on top of the rows of its pattern. Split off the diagonal
-        // and copy the strictly lower part of every column, sorted, for the loops below.
+        // block (lower triangle) on top of the rows of its pattern, shared by all its columns.
+        // Cut at the halves' borders (a subtree's root may share its supernode with its parent
+        // in `S`), each piece is one [`Block`].
         let s0 = n_a + n_b;
-        let mut col_ptr = Vec::with_capacity(nf + 1);
-        let mut col_mid = Vec::with_capacity(nf);
-        let mut row_idx = Vec::with_capacity(factor.len().saturating_sub(nf));
-        let mut values = Vec::with_capacity(factor.len().saturating_sub(nf));
-        let mut inv_diag = Vec::with_capacity(nf);
-        let mut entries: Vec<(usize, f64)> = Vec::new();
+        let mut factor_blocks = FactorBlocks::with_capacity(nf, factor.len(), s0);
         let mut split = true;
-        col_ptr.push(0u32);
         for s in 0..sn.n_supernodes() {
             let (c0, c1) = (sn.supernode_begin()[s], sn.supernode_end()[s]);
-            let ncols = c1 - c0;
             let pattern = &sn.row_idx()[sn.col_ptr_for_row_idx()[s]..sn.col_ptr_for_row_idx()[s + 1]];
             let block = &factor[sn.col_ptr_for_val()[s]..sn.col_ptr_for_val()[s + 1]];
-            let nrows = ncols + pattern.len();
-            for k in 0..ncols {
-                let j = c0 + k;
-                let col = &block[k * nrows..(k + 1) * nrows];
-                let diag = col[k];
-                if diag.is_nan() || diag <= 0.0 {
-                    return Err(Error::Factorization(format!(
-                        "column {j} of the factor has no positive diagonal"
-                    )));
-                }
-                inv_diag.push(1.0 / diag);
-                entries.clear();
-                entries.extend((k + 1..ncols).map(|r| (c0 + r, col[r])));
-                entries.extend(pattern.iter().zip(&col[ncols..]).map(|(&r, &v)| (r, v)));
-                // faer keeps each pattern sorted, below the supernode's own rows; checked, since
-                // the substitution relies on it.
-                if !entries.is_sorted_by_key(|&(r, _)| r) {
-                    entries.sort_unstable_by_key(|&(r, _)| r);
-                }
+            let mut cuts = vec![c0];
+            cuts.extend([n_a, s0].into_iter().filter(|&t| c0 < t && t < c1));
+            cuts.push(c1);
+            for piece in cuts.windows(2) {
+                let (lo, hi) = if piece[0] < n_a { (0, n_a) } else { (n_a, s0) };
+                let ok = factor_blocks.push(SupernodePiece { c0, c1, pattern, block }, piece[0]..piece[1])?;
                 // The dissection's promise: a half's column has rows in its own half or in S.
-                let (lo, hi) = if j < n_a { (0, n_a) } else { (n_a, s0) };
-                if j < s0 && entries.iter().any(|&(r, _)| r < lo || (r >= hi && r < s0)) {
+                if piece[0] < s0 && ok.iter().map(|&r| r as usize).any(|r| r < lo || (r >= hi && r < s0)) {
                     split = false;
                 }
-                let mid = entries.iter().position(|&(r, _)| r >= s0).unwrap_or(entries.len());
-                col_mid.push((row_idx.len() + if j < s0 { mid } else { entries.len() }) as u32);
-                for &(r, v) in &entries {
-                    row_idx.push(r as u32);
-                    values.push(v);
-                }
-                col_ptr.push(row_idx.len() as u32);
             }
         }
         // Never expected (whole subtrees never touch each other's rows); if it happens the
         // whole system is solved sequentially as one `S`, which is always correct.
+        let FactorBlocks { mut blocks, rows, diag, below, inv_diag, .. } = factor_blocks;
         let (n_a, n_b) = if split { (n_a, n_b) } else { (0, 0) };
         if !split {
-            col_mid.clone_from_slice(&col_ptr[1..]);
+            for b in &mut blocks {
+                b.mid = b.end;
+            }
         }
+        let b_blocks = blocks.partition_point(|b| (b.c0 as usize) < n_a);
+        let s_blocks = blocks.partition_point(|b| (b.c0 as usize) < n_a + n_b);
         // Row k of the permuted system is reduced row perm[k].
         let order = perm.iter().map(|&r| free[r]).collect();
         let constant = perm.iter().map(|&r| constant[r]).collect();
-        Ok(Self { order, pinned, constant, col_ptr, col_mid, row_idx, values, inv_diag, n_a, n_b })
+        Ok(Self {
+            order,
+            pinned,
+            constant,
+            blocks,
+            b_blocks,
+            s_blocks,
+            rows,
+            diag,
+            below,
+            inv_diag,
+            n_a,
+            n_b,
+        })
     }
 
     /// Buffers for [`GlobalSolver::solve`].
@@ -266,7 +269,7 @@ impl GlobalSolver {
 
     /// Number of nonzeros of the Cholesky factor.
     pub fn factor_len(&self) -> usize {
-        self.values.len() + self.inv_diag.len()
+        self.diag.len() + self.below.len() + self.inv_diag.len()
     }
 
     /// Solves `L_ff U_f = b_f - L_fp V_p` and writes every vertex's position into `out`
@@ -278,33 +281,25 @@ impl GlobalSolver {
             *xi = [bi[0] + c[0], bi[1] + c[1], bi[2] + c[2]];
         }
         let (n_a, s0) = (self.n_a, self.n_a + self.n_b);
+        let (a, bb, s) = (
+            &self.blocks[..self.b_blocks],
+            &self.blocks[self.b_blocks..self.s_blocks],
+            &self.blocks[self.s_blocks..],
+        );
         let (x_a, rest) = x.split_at_mut(n_a);
         let (x_b, x_s) = rest.split_at_mut(self.n_b);
         // F y = P b.
-        rayon::join(|| self.forward_half(0, x_a, s_a, s0), || self.forward_half(n_a, x_b, s_b, s0));
+        rayon::join(|| self.forward(a, x_a, 0, s_a, s0), || self.forward(bb, x_b, n_a, s_b, s0));
         for ((xs, a), b) in x_s.iter_mut().zip(s_a.iter()).zip(s_b.iter()) {
             for k in 0..3 {
                 xs[k] = xs[k] - a[k] - b[k];
             }
         }
-        for j in s0..self.inv_diag.len() {
-            let d = self.inv_diag[j];
-            let xj = scaled(x_s[j - s0], d);
-            x_s[j - s0] = xj;
-            for (&i, &l) in self.entries(self.col_ptr[j], self.col_ptr[j + 1]) {
-                axpy(&mut x_s[i as usize - s0], -l, xj);
-            }
-        }
+        self.forward(s, x_s, s0, &mut [], s0);
         // F^T x = y.
-        for j in (s0..self.inv_diag.len()).rev() {
-            let mut acc = x_s[j - s0];
-            for (&i, &l) in self.entries(self.col_ptr[j], self.col_ptr[j + 1]) {
-                axpy(&mut acc, -l, x_s[i as usize - s0]);
-            }
-            x_s[j - s0] = scaled(acc, self.inv_diag[j]);
-        }
+        self.backward(s, x_s, s0, &[], s0);
         let x_s = &*x_s;
-        rayon::join(|| self.backward_half(0, x_a, x_s, s0), || self.backward_half(n_a, x_b, x_s, s0));
+        rayon::join(|| self.backward(a, x_a, 0, x_s, s0), || self.backward(bb, x_b, n_a, x_s, s0));
         for (xi, &vi) in x.iter().zip(&self.order) {
             out[vi as usize] = *xi;
         }
@@ -313,42 +308,178 @@ impl GlobalSolver {
         }
     }
 
-    /// The factor's entries `from..to` (of one column) as (row, value) pairs.
-    #[inline]
-    fn entries(&self, from: u32, to: u32) -> impl Iterator<Item = (&u32, &f64)> {
-        let range = from as usize..to as usize;
-        self.row_idx[range.clone()].iter().zip(&self.values[range])
-    }
-
-    /// Forward substitution over the columns of one half (`x` its rows, starting at `off`),
-    /// its updates of the rows of `S` (from `s0` on) summed into `s_acc`.
-    fn forward_half(&self, off: usize, x: &mut [[f64; 3]], s_acc: &mut [[f64; 3]], s0: usize) {
+    /// Forward substitution over `blocks`, whose columns are the rows of `x` (starting at
+    /// `off`); their updates of the rows of `S` (from `s0` on, the blocks' rows from `mid`)
+    /// are summed into `s_acc`.
+    fn forward(&self, blocks: &[Block], x: &mut [[f64; 3]], off: usize, s_acc: &mut [[f64; 3]], s0: usize) {
         s_acc.fill([0.0; 3]);
-        for j in off..off + x.len() {
-            let d = self.inv_diag[j];
-            let xj = scaled(x[j - off], d);
-            x[j - off] = xj;
-            for (&i, &l) in self.entries(self.col_ptr[j], self.col_mid[j]) {
-                axpy(&mut x[i as usize - off], -l, xj);
+        for bl in blocks {
+            let (c0, c1) = (bl.c0 as usize - off, bl.c1 as usize - off);
+            let w = c1 - c0;
+            let (head, tail) = x.split_at_mut(c1);
+            let xb = &mut head[c0..];
+            let diag = &self.diag[bl.diag as usize..];
+            let mut d = 0;
+            for k in 0..w {
+                let xk = scaled(xb[k], self.inv_diag[bl.c0 as usize + k]);
+                xb[k] = xk;
+                for kk in k + 1..w {
+                    axpy(&mut xb[kk], -diag[d], xk);
+                    d += 1;
+                }
             }
-            for (&i, &l) in self.entries(self.col_mid[j], self.col_ptr[j + 1]) {
-                axpy(&mut s_acc[i as usize - s0], l, xj);
+            let xb = &*xb;
+            let below = &self.below[bl.below as usize..];
+            let (own, to_s) =
+                (&self.rows[bl.rows as usize..bl.mid as usize], &self.rows[bl.mid as usize..bl.end as usize]);
+            let n_rows = own.len() + to_s.len();
+            for k0 in (0..w).step_by(CHUNK) {
+                let vals = below.get(k0 * n_rows..).unwrap_or(&[]);
+                match w - k0 {
+                    1 => scatter_chunk::<1>(xb, k0, own, vals, tail, off + c1, to_s, s_acc, s0),
+                    2 => scatter_chunk::<2>(xb, k0, own, vals, tail, off + c1, to_s, s_acc, s0),
+                    3 => scatter_chunk::<3>(xb, k0, own, vals, tail, off + c1, to_s, s_acc, s0),
+                    _ => scatter_chunk::<CHUNK>(xb, k0, own, vals, tail, off + c1, to_s, s_acc, s0),
+                }
             }
         }
     }
 
-    /// Backward substitution over the columns of one half, reading the solved `x_S`.
-    fn backward_half(&self, off: usize, x: &mut [[f64; 3]], x_s: &[[f64; 3]], s0: usize) {
-        for j in (off..off + x.len()).rev() {
-            let mut acc = x[j - off];
-            for (&i, &l) in self.entries(self.col_ptr[j], self.col_mid[j]) {
-                axpy(&mut acc, -l, x[i as usize - off]);
+    /// Backward substitution over `blocks` (in reverse), reading the solved `x_S`.
+    fn backward(&self, blocks: &[Block], x: &mut [[f64; 3]], off: usize, x_s: &[[f64; 3]], s0: usize) {
+        for bl in blocks.iter().rev() {
+            let (c0, c1) = (bl.c0 as usize - off, bl.c1 as usize - off);
+            let w = c1 - c0;
+            let (head, tail) = x.split_at_mut(c1);
+            let xb = &mut head[c0..];
+            let below = &self.below[bl.below as usize..];
+            let (own, from_s) =
+                (&self.rows[bl.rows as usize..bl.mid as usize], &self.rows[bl.mid as usize..bl.end as usize]);
+            let n_rows = own.len() + from_s.len();
+            for k0 in (0..w).step_by(CHUNK) {
+                let vals = below.get(k0 * n_rows..).unwrap_or(&[]);
+                match w - k0 {
+                    1 => gather_chunk::<1>(xb, k0, own, vals, tail, off + c1, from_s, x_s, s0),
+                    2 => gather_chunk::<2>(xb, k0, own, vals, tail, off + c1, from_s, x_s, s0),
+                    3 => gather_chunk::<3>(xb, k0, own, vals, tail, off + c1, from_s, x_s, s0),
+                    _ => gather_chunk::<CHUNK>(xb, k0, own, vals, tail, off + c1, from_s, x_s, s0),
+                }
             }
-            for (&i, &l) in self.entries(self.col_mid[j], self.col_ptr[j + 1]) {
-                axpy(&mut acc, -l, x_s[i as usize - s0]);
+            let diag = &self.diag[bl.diag as usize..];
+            for k in (0..w).rev() {
+                // Column k's entries below the diagonal start after those of columns 0..k.
+                let d0 = k * (w - 1) - k * k.saturating_sub(1) / 2;
+                let mut acc = xb[k];
+                for (kk, &l) in (k + 1..w).zip(&diag[d0..]) {
+                    axpy(&mut acc, -l, xb[kk]);
+                }
+                xb[k] = scaled(acc, self.inv_diag[bl.c0 as usize + k]);
             }
-            x[j - off] = scaled(acc, self.inv_diag[j]);
         }
+    }
+}
+
+/// A run of consecutive columns `c0..c1` of the factor that share their rows below `c1` (a
+/// fundamental supernode, or the part of one inside a half or `S`): its strictly lower
+/// diagonal triangle, column by column, at `diag` in [`GlobalSolver`]'s `diag`; its rows
+/// below at `rows..end` of `rows`, and their entries from `below` on in chunks of
+/// [`CHUNK`] columns (the last chunk narrower), each chunk all rows times its width,
+/// row-major. In a half's block, rows `mid..end` are the rows of `S`; elsewhere `mid = end`.
+#[derive(Debug, Clone, Copy)]
+struct Block {
+    c0: u32,
+    c1: u32,
+    rows: u32,
+    mid: u32,
+    end: u32,
+    diag: u32,
+    below: u32,
+}
+
+/// A supernode of faer's factor: columns `c0..c1`, its `pattern` below them and its dense
+/// column-major `block` (rows `c0..c1` then `pattern`).
+struct SupernodePiece<'a> {
+    c0: usize,
+    c1: usize,
+    pattern: &'a [usize],
+    block: &'a [f64],
+}
+
+/// [`GlobalSolver`]'s blocks while they are built.
+struct FactorBlocks {
+    blocks: Vec<Block>,
+    rows: Vec<u32>,
+    diag: Vec<f64>,
+    below: Vec<f64>,
+    inv_diag: Vec<f64>,
+    s0: usize,
+}
+
+impl FactorBlocks {
+    fn with_capacity(n: usize, len: usize, s0: usize) -> Self {
+        Self {
+            blocks: Vec::new(),
+            rows: Vec::new(),
+            diag: Vec::new(),
+            below: Vec::with_capacity(len.saturating_sub(n)),
+            inv_diag: Vec::with_capacity(n),
+            s0,
+        }
+    }
+
+    /// Appends the block of `sn`'s columns `cols` and returns its rows below them.
+    fn push(&mut self, sn: SupernodePiece<'_>, cols: std::ops::Range<usize>) -> Result<&[u32], Error> {
+        let SupernodePiece { c0, c1, pattern, block } = sn;
+        let nrows = (c1 - c0) + pattern.len();
+        let at = |q: usize, k: usize| block[(k - c0) * nrows + q];
+        let row = |q: usize| if q < c1 - c0 { c0 + q } else { pattern[q - (c1 - c0)] };
+        let to_u32 = |v: usize| u32::try_from(v).map_err(|_| Error::Factorization("factor too large".into()));
+        let start_rows = self.rows.len();
+        let start = Block {
+            c0: to_u32(cols.start)?,
+            c1: to_u32(cols.end)?,
+            rows: to_u32(start_rows)?,
+            mid: 0,
+            end: 0,
+            diag: to_u32(self.diag.len())?,
+            below: to_u32(self.below.len())?,
+        };
+        for k in cols.clone() {
+            let d = at(k - c0, k);
+            if d.is_nan() || d <= 0.0 {
+                return Err(Error::Factorization(format!(
+                    "column {k} of the factor has no positive diagonal"
+                )));
+            }
+            self.inv_diag.push(1.0 / d);
+        }
+        for k in cols.clone() {
+            self.diag.extend((k + 1..cols.end).map(|kk| at(kk - c0, k)));
+        }
+        // faer keeps each pattern sorted, below the supernode's own rows; sorted here anyway,
+        // since the substitution's split into a half's rows and S's relies on it.
+        let mut qs: Vec<usize> = (cols.end - c0..nrows).collect();
+        if !qs.is_sorted_by_key(|&q| row(q)) {
+            qs.sort_unstable_by_key(|&q| row(q));
+        }
+        for &q in &qs {
+            self.rows.push(to_u32(row(q))?);
+        }
+        for k0 in cols.clone().step_by(CHUNK) {
+            let k1 = (k0 + CHUNK).min(cols.end);
+            for &q in &qs {
+                self.below.extend((k0..k1).map(|k| at(q, k)));
+            }
+        }
+        let rows = &self.rows[start_rows..];
+        let end = to_u32(self.rows.len())?;
+        let mid = if cols.start >= self.s0 {
+            end
+        } else {
+            to_u32(start_rows + rows.partition_point(|&r| (r as usize) < self.s0))?
+        };
+        self.blocks.push(Block { mid, end, ..start });
+        Ok(&self.rows[start_rows..])
     }
 }
 
@@ -363,6 +494,80 @@ fn axpy(y: &mut [f64; 3], a: f64, x: [f64; 3]) {
     y[0] += a * x[0];
     y[1] += a * x[1];
     y[2] += a * x[2];
+}
+
+/// Columns of a block handled together by [`scatter_chunk`] and [`gather_chunk`], their
+/// unknowns held in registers (a loop over a block's run-time width keeps them in memory,
+/// and every row's update then waits on the last one's store).
+const CHUNK: usize = 4;
+
+/// Forward: subtracts the block's columns `k0..k0 + C` (solved, in `xb`) times their
+/// entries from every row below: the own rows (entries `vals`, stride `w`, unknowns
+/// `x[r - sub]`) and the rows of `S` (`s_vals`, summed into `s_acc[r - s0]`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn scatter_chunk<const C: usize>(
+    xb: &[[f64; 3]],
+    k0: usize,
+    own: &[u32],
+    vals: &[f64],
+    x: &mut [[f64; 3]],
+    sub: usize,
+    to_s: &[u32],
+    s_acc: &mut [[f64; 3]],
+    s0: usize,
+) {
+    let xc: [[f64; 3]; C] = std::array::from_fn(|c| xb[k0 + c]);
+    let dot = |v: &[f64]| {
+        let mut t = [0.0; 3];
+        for c in 0..C {
+            axpy(&mut t, v[c], xc[c]);
+        }
+        t
+    };
+    for (ri, &r) in own.iter().enumerate() {
+        let t = dot(&vals[ri * C..ri * C + C]);
+        axpy(&mut x[r as usize - sub], -1.0, t);
+    }
+    let s_vals = &vals[own.len() * C..];
+    for (ri, &r) in to_s.iter().enumerate() {
+        let t = dot(&s_vals[ri * C..ri * C + C]);
+        axpy(&mut s_acc[r as usize - s0], 1.0, t);
+    }
+}
+
+/// Backward: subtracts from the block's unknowns `k0..k0 + C` (in `xb`) their entries times
+/// the solved unknowns of every row below (own rows from `x`, rows of `S` from `x_s`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn gather_chunk<const C: usize>(
+    xb: &mut [[f64; 3]],
+    k0: usize,
+    own: &[u32],
+    vals: &[f64],
+    x: &[[f64; 3]],
+    sub: usize,
+    from_s: &[u32],
+    x_s: &[[f64; 3]],
+    s0: usize,
+) {
+    let mut acc = [[0.0; 3]; C];
+    for (ri, &r) in own.iter().enumerate() {
+        let (xr, v) = (x[r as usize - sub], &vals[ri * C..ri * C + C]);
+        for c in 0..C {
+            axpy(&mut acc[c], v[c], xr);
+        }
+    }
+    let s_vals = &vals[own.len() * C..];
+    for (ri, &r) in from_s.iter().enumerate() {
+        let (xr, v) = (x_s[r as usize - s0], &s_vals[ri * C..ri * C + C]);
+        for c in 0..C {
+            axpy(&mut acc[c], v[c], xr);
+        }
+    }
+    for c in 0..C {
+        axpy(&mut xb[k0 + c], -1.0, acc[c]);
+    }
 }
 
 fn symbolic_of(
