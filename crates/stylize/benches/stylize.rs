@@ -3,7 +3,9 @@
 //! Prints the rotation fit's cost, then for each mesh (default: spot.obj, bumpy.obj and igea.ply
 //! from `shared/meshes`), on one thread and on two, the precomputation time, iterations, energy
 //! and the per-iteration split between local and global step, beside the authors' program's
-//! measured figures (quoted constants) and the ratios.
+//! measured figures (quoted constants) and the ratios; then, with Anderson acceleration
+//! (`m = 5`), the wall time from the precomputation until the energy is within 0.5 % of the
+//! reference's final energy, against the reference's total time.
 //!
 //! With `--targets` (default mesh: bumpy.obj) it instead compares the cost per outer iteration
 //! of every target polyhedron side by side: each target runs a fixed number of outer
@@ -178,6 +180,59 @@ fn mesh_on(path: &std::path::Path, threads: usize) {
             line.push_str(&format!(", precompute {p:.2} s ({:.1}x faster)", p / pre));
         }
         println!("{line}");
+        anderson_to_reference(&m, rf);
+    }
+}
+
+/// Energy within this share of the reference's final energy counts as reaching it (the
+/// tolerance of tests/reference.rs).
+const REACHED: f64 = 0.005;
+
+/// The reference's total time to its result: precomputation plus its iterations, the parts it
+/// was not measured for counted as zero (so the ratio printed against it is a lower bound).
+fn reference_total_s(rf: &Reference) -> f64 {
+    rf.precompute_s.unwrap_or(0.0) + rf.iterations as f64 * rf.ms_per_iteration.unwrap_or(0.0) * 1e-3
+}
+
+/// Anderson acceleration (`m = 5`) from the precomputation on: the wall time until the energy
+/// is within [`REACHED`] of the reference's final one, against the reference's total.
+fn anderson_to_reference(m: &cubist_mesh::TriMesh, rf: &Reference) {
+    let params =
+        Params { acceleration: cubist_stylize::Acceleration::Anderson { m: 5 }, ..Params::default() };
+    let t = Instant::now();
+    let stylizer = match Stylizer::new(m, &params) {
+        Ok(s) => s,
+        Err(e) => {
+            println!("    anderson: {e}");
+            return;
+        }
+    };
+    let mut reached = None;
+    let out = stylizer.run(None, &mut |info| {
+        if info.energy <= rf.energy * (1.0 + REACHED) {
+            reached = Some((info.iteration, t.elapsed().as_secs_f64()));
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
+    let total = reference_total_s(rf);
+    let bound = if rf.precompute_s.is_some() && rf.ms_per_iteration.is_some() {
+        ""
+    } else {
+        " (lower bound: part unmeasured)"
+    };
+    match (out, reached) {
+        (Ok(_), Some((it, s))) => println!(
+            "    anderson m=5 to the reference's energy +{:.1} %: {it} iterations, {s:.3} s from precompute; reference total {total:.2} s{bound}: {:.1}x sooner",
+            100.0 * REACHED,
+            total / s
+        ),
+        (Ok(o), None) => println!(
+            "    anderson m=5: stopped at {} iterations, energy {:.6}, without reaching the reference's {:.6}",
+            o.report.iterations, o.report.energy, rf.energy
+        ),
+        (Err(e), _) => println!("    anderson: {e}"),
     }
 }
 

@@ -425,6 +425,25 @@ pub const ANDERSON_TIGHTENING: f64 = 10.0;
 pub const LAMBDA_DEGRADES_ABOVE: f64 = 2.0;
 
 impl Params {
+    /// The defaults for a decimated (coarse) mesh, the pipeline's stylization stage: the
+    /// reference's [`Params::default`] except for two fields.
+    ///
+    /// - `nonnegative_weights = true`: decimation leaves many obtuse triangles, and their
+    ///   negative cotangent weights make the ARAP energy unbounded below (the bunny decimated
+    ///   to 2,000 faces ends with a negative ARAP energy and a spike with signed weights);
+    ///   counted as zero, the energy is a sum of squares in every iteration.
+    /// - `acceleration = Anderson { m: 5 }`: on coarse meshes it reaches the plain
+    ///   iteration's energy in several times fewer outer iterations, measured on every shared
+    ///   mesh at 2k, 5k and 20k faces (docs/stylization.md, "Anderson acceleration in the
+    ///   pipeline").
+    ///
+    /// Everything else (lambda, the ADMM constants, the stopping rule, the gauge) stays the
+    /// reference's, so that a decimated mesh is stylized as the authors' program would, only
+    /// safely and sooner.
+    pub fn for_decimated() -> Self {
+        Self { nonnegative_weights: true, acceleration: Acceleration::Anderson { m: 5 }, ..Self::default() }
+    }
+
     /// Values that are valid but unwise, one sentence each (empty when there are none): a
     /// `lambda` above [`LAMBDA_DEGRADES_ABOVE`], globally or in a region.
     pub fn warnings(&self) -> Vec<String> {
@@ -523,6 +542,16 @@ mod tests {
         assert_eq!((p.mu, p.tau, p.max_admm_iterations, p.max_iterations), (10.0, 2.0, 100, 1000));
         assert_eq!(p.reldv_tolerance, 1e-3);
         p.validate().unwrap();
+    }
+
+    #[test]
+    fn decimated_defaults_differ_from_the_reference_in_two_fields() {
+        let d = Params::for_decimated();
+        d.validate().unwrap();
+        assert!(d.nonnegative_weights && !Params::default().nonnegative_weights);
+        assert_eq!(d.acceleration, Acceleration::Anderson { m: 5 });
+        let back = Params { nonnegative_weights: false, acceleration: Acceleration::None, ..d };
+        assert_eq!(back, Params::default());
     }
 
     #[test]
