@@ -92,3 +92,36 @@ fn upsample_rejects_a_corrupted_history_with_a_message() {
     assert!(stderr(&o).contains("checksum"), "{}", stderr(&o));
     assert!(!std::path::Path::new(&p("out.ply")).exists());
 }
+
+/// `cubist stylize --decimated` stylizes with the pipeline's stylize stage's defaults
+/// (Anderson acceleration, non-negative weights), and gives the same positions as the
+/// pipeline's stage would for the same coarse mesh.
+#[test]
+fn stylize_decimated_uses_the_pipelines_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let demo = root().join("data/creature.ply");
+    let o = run(&["decimate", demo.to_str().unwrap(), &p("coarse.ply"), "--faces", "800"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = |flags: &[&str], name: &str| {
+        let mut args = vec!["stylize", "-q", "--report"];
+        let (r, out) = (p(&format!("{name}.json")), p(&format!("{name}.ply")));
+        args.extend([r.as_str(), "--lambda", "0.2"]);
+        args.extend(flags);
+        let coarse = p("coarse.ply");
+        args.extend([coarse.as_str(), out.as_str()]);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let json: serde_json::Value = serde_json::from_slice(&std::fs::read(r).unwrap()).unwrap();
+        (json, cubist_io::read_mesh(std::path::Path::new(&out)).unwrap())
+    };
+    let (plain, _) = report(&[], "plain");
+    let (decimated, mesh) = report(&["--decimated"], "decimated");
+    let steps = |j: &serde_json::Value| j.to_string().contains("\"accelerated_steps\":0");
+    assert!(steps(&plain), "{plain}");
+    assert!(!steps(&decimated), "{decimated}");
+    let params = cubist_stylize::Params { lambda: 0.2, ..cubist_stylize::Params::for_decimated() };
+    let coarse = cubist_io::read_mesh(std::path::Path::new(&p("coarse.ply"))).unwrap();
+    let direct = cubist_stylize::stylize(&coarse, &params).unwrap();
+    assert_eq!(mesh.positions(), &direct.positions[..]);
+}

@@ -235,11 +235,20 @@ fn apply_pipeline_defaults(spec: &mut Spec, table: &toml::Table) {
     let given = |section: &str, key: &str| {
         table.get(section).and_then(toml::Value::as_table).is_some_and(|t| t.contains_key(key))
     };
-    if !given("stylize", "acceleration") {
-        spec.stylize.acceleration = crate::spec::DEFAULT_ACCELERATION;
+    apply_decimated_defaults(&mut spec.stylize, |key| given("stylize", key));
+}
+
+/// Gives the stylization parameters a config's `[stylize]` table left out (`given(key)` is
+/// false) the values of [`cubist_stylize::Params::for_decimated`] instead of the crate's
+/// defaults: the pipeline's stylize stage runs on a decimated mesh, and so does `cubist
+/// stylize --decimated`, so no second place can disagree with the stylize crate.
+pub fn apply_decimated_defaults(params: &mut cubist_stylize::Params, given: impl Fn(&str) -> bool) {
+    let decimated = cubist_stylize::Params::for_decimated();
+    if !given("acceleration") {
+        params.acceleration = decimated.acceleration;
     }
-    if !given("stylize", "nonnegative_weights") {
-        spec.stylize.nonnegative_weights = crate::spec::DEFAULT_NONNEGATIVE_WEIGHTS;
+    if !given("nonnegative_weights") {
+        params.nonnegative_weights = decimated.nonnegative_weights;
     }
 }
 

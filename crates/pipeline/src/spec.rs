@@ -31,10 +31,10 @@ pub struct Spec {
     pub decimate: cubist_decimate::Params,
     /// Cubic stylization of the coarse mesh: the parameters of `cubist_stylize`, as its own
     /// [`cubist_stylize::Params`] (`lambda`, tolerances, axis weights, regions, handles...),
-    /// except that `acceleration` and `nonnegative_weights` default to
-    /// [`DEFAULT_ACCELERATION`] and [`DEFAULT_NONNEGATIVE_WEIGHTS`] when the config leaves them
-    /// out ([`crate::Config`] applies them; a `Spec` deserialised directly keeps the crate's
-    /// defaults, the reference's).
+    /// except that the keys the config leaves out take their values from
+    /// [`cubist_stylize::Params::for_decimated`] (Anderson acceleration, non-negative weights)
+    /// instead of the crate's defaults, the reference's ([`crate::Config`] applies them; a
+    /// `Spec` deserialised directly keeps the crate's defaults).
     #[serde(default)]
     pub stylize: cubist_stylize::Params,
     /// Upsampling of the stylized coarse mesh back to the full scan.
@@ -85,21 +85,6 @@ pub enum MissedTarget {
 /// `target_ratio`, `max_error_rel`: 20,000 faces is where cubic stylization of a scan stays
 /// interactive while keeping the shape's large features.
 pub const DEFAULT_TARGET_FACES: usize = 20_000;
-
-/// The pipeline's `stylize.acceleration` when the config sets none: Anderson acceleration
-/// with `m = 5`, where `cubist_stylize` and `cubist stylize` default to the reference's plain
-/// iteration: on the coarse meshes the pipeline stylizes it takes several times fewer outer
-/// iterations to about the same energy (docs/stylization.md). `acceleration = "none"` gives the
-/// reference's iteration.
-pub const DEFAULT_ACCELERATION: cubist_stylize::Acceleration =
-    cubist_stylize::Acceleration::Anderson { m: 5 };
-
-/// The pipeline's `stylize.nonnegative_weights` when the config sets none: `true`, where
-/// `cubist_stylize` defaults to the reference's signed cotangent weights. Decimated meshes
-/// have many obtuse triangles, whose negative weights make the ARAP energy unbounded below:
-/// the bunny decimated to 2,000 faces ends at ARAP energy -0.032 with signed weights, +0.022
-/// clamped (docs/decisions.md).
-pub const DEFAULT_NONNEGATIVE_WEIGHTS: bool = true;
 
 /// `[input]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -64,3 +64,19 @@ fn demo_runs_on_the_shipped_pebble() {
     let c = Config::load(&p, &[]).unwrap();
     assert!(c.input_path().exists(), "{}", c.input_path().display());
 }
+
+/// The pipeline's stylization defaults are the stylize crate's for a decimated mesh, and a
+/// config's own value still wins.
+#[test]
+fn stylize_defaults_are_the_decimated_ones() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/demo.toml");
+    let spec = Config::from_text("[input]\npath = \"x.ply\"\n", &p, &[]).unwrap().spec;
+    assert_eq!(spec.stylize, cubist_stylize::Params::for_decimated());
+    assert_ne!(spec.stylize, cubist_stylize::Params::default());
+    let spec =
+        Config::from_text("[input]\npath = \"x.ply\"\n[stylize]\nnonnegative_weights = false\n", &p, &[])
+            .unwrap()
+            .spec;
+    assert!(!spec.stylize.nonnegative_weights);
+    assert_eq!(spec.stylize.acceleration, cubist_stylize::Params::for_decimated().acceleration);
+}

@@ -110,7 +110,7 @@ pub struct Params {
     /// Optional acceleration of the local-global iteration. Default [`Acceleration::None`]
     /// (the plain iteration of the paper), so that results follow the reference's; the
     /// pipeline defaults to Anderson on its coarse meshes, where it was measured on every
-    /// shared mesh at three resolutions (`cubist_pipeline::spec::DEFAULT_ACCELERATION`).
+    /// shared mesh at three resolutions ([`Params::for_decimated`]).
     pub acceleration: Acceleration,
     /// Where every vertex's ADMM variables `z` and `u` start. Default
     /// [`AdmmStart::Reference`], the authors' program's start, so that runs follow the

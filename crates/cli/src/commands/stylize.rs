@@ -34,6 +34,10 @@ pub struct Args {
     /// obtuse triangles otherwise make the ARAP energy unbounded below (spikes).
     #[arg(long)]
     pub nonnegative_weights: bool,
+    /// The defaults for a decimated mesh, as the pipeline's stylize stage uses them
+    /// (non-negative weights, Anderson acceleration), for what `--config` leaves out.
+    #[arg(long)]
+    pub decimated: bool,
     /// Write the run's report (iterations, energies, timings, warnings) as JSON.
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
@@ -55,15 +59,29 @@ fn read_text(path: &Path) -> anyhow::Result<String> {
 }
 
 /// Reads stylization parameters from a TOML config.
-fn read_params(path: &Path) -> anyhow::Result<cubist_stylize::Params> {
-    let text = read_text(path)?;
-    let doc: toml::Table = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    let table = match doc.get("stylize") {
-        Some(toml::Value::Table(t)) => t.clone(),
-        Some(_) => anyhow::bail!("{}: `stylize` must be a table", path.display()),
-        None => doc,
+/// The `[stylize]` table of `path` (or the whole file), with the decimated-mesh defaults for
+/// what it leaves out when `decimated`.
+fn read_params(path: Option<&Path>, decimated: bool) -> anyhow::Result<cubist_stylize::Params> {
+    let table = match path {
+        None => toml::Table::new(),
+        Some(path) => {
+            let text = read_text(path)?;
+            let doc: toml::Table =
+                toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            match doc.get("stylize") {
+                Some(toml::Value::Table(t)) => t.clone(),
+                Some(_) => anyhow::bail!("{}: `stylize` must be a table", path.display()),
+                None => doc,
+            }
+        }
     };
-    table.try_into().map_err(|e: toml::de::Error| anyhow::anyhow!("{}: [stylize]: {e}", path.display()))
+    let mut params: cubist_stylize::Params = table.clone().try_into().map_err(|e: toml::de::Error| {
+        anyhow::anyhow!("{}: [stylize]: {e}", path.map_or_else(String::new, |p| p.display().to_string()))
+    })?;
+    if decimated {
+        cubist_pipeline::config::apply_decimated_defaults(&mut params, |key| table.contains_key(key));
+    }
+    Ok(params)
 }
 
 /// Reads one value per vertex, one per line, blank lines and `#` comments ignored; `parse`
@@ -118,10 +136,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         }
     }
     plan.writes("output mesh", &args.output).writes_opt("report", args.report.as_ref()).prepare()?;
-    let mut params = match &args.config {
-        Some(p) => read_params(p)?,
-        None => cubist_stylize::Params::default(),
-    };
+    let mut params = read_params(args.config.as_deref(), args.decimated)?;
     if let Some(l) = args.lambda {
         params.lambda = l;
     }
