@@ -409,12 +409,12 @@ mod tests {
     fn pipeline_defaults_apply_unless_given() {
         use cubist_stylize::Acceleration;
         let c = load(MINIMAL, &[]).unwrap();
-        assert_eq!(c.spec.stylize.acceleration, crate::spec::DEFAULT_ACCELERATION);
+        assert_eq!(c.spec.stylize.acceleration, cubist_stylize::Params::for_decimated().acceleration);
         assert!(c.spec.stylize.nonnegative_weights);
         assert!(!cubist_stylize::Params::default().nonnegative_weights);
         let signed = format!("{MINIMAL}nonnegative_weights = false\n");
         assert!(!load(&signed, &[]).unwrap().spec.stylize.nonnegative_weights);
-        assert_ne!(crate::spec::DEFAULT_ACCELERATION, Acceleration::default());
+        assert_ne!(cubist_stylize::Params::for_decimated().acceleration, Acceleration::default());
         let plain = format!("{MINIMAL}acceleration = \"none\"\n");
         assert_eq!(load(&plain, &[]).unwrap().spec.stylize.acceleration, Acceleration::None);
         let c = load(MINIMAL, &["stylize.acceleration=none"]).unwrap();
