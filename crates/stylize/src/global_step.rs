@@ -31,7 +31,7 @@
 //!
 //! The arithmetic is the same whether `join` runs the halves in parallel or one after the
 //! other, so the result does not depend on the thread count. faer's own parallel
-//! substitution was measured 4-8x slower for three columns on this 2-core machine (issue 4).
+//! substitution was measured 4-8x slower for three columns on a 2-core machine.
 //!
 //! The blocks change the order of the sums, so results differ from a column-by-column
 //! substitution by round-off. Measured against it (profile shares against the unchanged
@@ -596,7 +596,7 @@ fn symbolic_of(
 /// energy needs them), parallel over rows. The rotations come as their own array rather than
 /// inside the local step's per-vertex state, so the gather reads 72 contiguous bytes per
 /// neighbour instead of picking them out of 144-byte records. (Its share of an iteration on
-/// bumpy.obj: 1.2 ms of about 10; it does not speed up with a second thread, see issue 4.)
+/// bumpy.obj: 1.2 ms of about 10; it does not speed up with a second thread.)
 pub fn rhs(stencil: &Stencil, rotations: &[Mat3], b: &mut [[f64; 3]]) {
     b.par_iter_mut().enumerate().with_min_len(1024).for_each(|(j, bj)| {
         let mut acc = [0.0; 3];

@@ -231,7 +231,7 @@ impl Target for Cube {
 
 /// A polyhedron whose `K` normals form a tight frame, `B^T B = c I`: the split is
 /// `y = B Q_i^T R n` (`K` entries), `lift(y) = Q_i B^T y` and the z-step is the plain shrink of
-/// `|y|_1` (issue 7's hint; \[LJ19\] eqs. 6-9 with `z = B R n`). Tightness is what keeps the
+/// `|y|_1` (\[LJ19\] eqs. 6-9 with `z = B R n`). Tightness is what keeps the
 /// R-step a Procrustes problem, `S = D W D~^T + rho n (Q B^T (z - u))^T` (see the module doc).
 ///
 /// Cost per ADMM iteration over the cube: `2 K` 3-dot products for `split` and `lift`, `K`

@@ -1,4 +1,4 @@
-//! Polyhedral targets and per-region frames (issue 7): the cube as a special case, fixed points,
+//! Polyhedral targets and per-region frames: the cube as a special case, fixed points,
 //! energy descent and rigid motions with region frames.
 
 #![allow(clippy::unwrap_used)]
