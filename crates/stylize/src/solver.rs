@@ -10,7 +10,7 @@ use cubist_mesh::{Components, Normalization, TriMesh, geometry};
 use crate::anderson::Anderson;
 use crate::energy;
 use crate::global_step::{self, GlobalSolver};
-use crate::local_step::{Admm, LocalProblem, initial_states, local_step};
+use crate::local_step::{Admm, LocalProblem, VertexState, initial_states, local_step};
 use crate::params::{ANDERSON_TIGHTENING, Acceleration, AdmmStart, Gauge, Handle, Params};
 use crate::regions;
 use crate::report::{IterationInfo, Report, Timings};
@@ -238,6 +238,9 @@ impl Stylizer {
     }
 
     /// [`Stylizer::run`] for one concrete target (\[LJ19\] Algorithm 1).
+    /// The local-global iteration [LJ19, section 4]: each outer iteration is one [`Self::step`];
+    /// with acceleration an [`Accelerator`] extrapolates between steps and takes an
+    /// extrapolation back when it raised the energy; [`Self::converged`] is the stopping rule.
     fn iterate<T: Target>(
         &self,
         target: &T,
@@ -246,31 +249,7 @@ impl Stylizer {
     ) -> Result<Stylized, Error> {
         let start = Instant::now();
         let n = self.n_vertices();
-        let rest = self.rest_mesh.positions();
-        let mut u: Vec<[f64; 3]> = match initial {
-            None => rest.to_vec(),
-            Some(p) => {
-                if p.len() != n {
-                    return Err(Error::LengthMismatch {
-                        what: "initial positions",
-                        expected: n,
-                        got: p.len(),
-                    });
-                }
-                if let Some(vi) = p.iter().position(|q| !q.iter().all(|x| x.is_finite())) {
-                    return Err(Error::NonFinite { stage: "initial positions", vertex: vi });
-                }
-                let mut u: Vec<[f64; 3]> =
-                    self.order.iter().map(|&v| self.normalization.apply(p[v as usize])).collect();
-                // The energy ignores a free component's translation and the global step puts its
-                // pin back at rest, so start there: the first `reldV` then measures a change of
-                // shape, not the start's gauge (a centroid-gauge result warm-starts as itself).
-                let to_rest: Vec<[f64; 3]> =
-                    self.free.iter().map(|c| sub(rest[c.pin as usize], u[c.pin as usize])).collect();
-                self.translate_free(&mut u, &to_rest);
-                u
-            }
-        };
+        let mut u = self.start_positions(initial)?;
         let problem = LocalProblem {
             stencil: &self.stencil,
             normals: &self.normals,
@@ -278,17 +257,18 @@ impl Stylizer {
             target,
             admm: self.admm,
         };
-        let mut states = initial_states(&problem, self.rho0, self.admm_start, &self.order);
-        let mut rotations = vec![crate::rotation::IDENTITY; n];
-        let mut b = vec![[0.0; 3]; n];
-        let mut u_prev = u.clone();
-        let mut scratch = self.global.scratch();
-        let mut anderson = match self.acceleration {
-            Acceleration::None => None,
-            Acceleration::Anderson { m } => Some(Anderson::new(m, 3 * n)),
+        let mut it = Iterate {
+            states: initial_states(&problem, self.rho0, self.admm_start, &self.order),
+            rotations: vec![crate::rotation::IDENTITY; n],
+            b: vec![[0.0; 3]; n],
+            u_prev: u.clone(),
+            scratch: self.global.scratch(),
+            timings: Timings { precompute: self.precompute_seconds, ..Timings::default() },
         };
-
-        let mut timings = Timings { precompute: self.precompute_seconds, ..Timings::default() };
+        let mut accelerator = match self.acceleration {
+            Acceleration::None => None,
+            Acceleration::Anderson { m } => Some(Accelerator::new(m, &u, &it.states)),
+        };
         let mut report = Report {
             iterations: 0,
             reldv: f64::INFINITY,
@@ -304,87 +284,22 @@ impl Stylizer {
             vertices: n,
             faces: self.rest_mesh.n_faces(),
             pinned: self.pinned.len(),
-            seconds: timings,
+            seconds: Timings::default(),
         };
         let mut admm_total = 0u64;
-        // Acceleration bookkeeping: the plain image G(x_k) of the last iteration and the
-        // ADMM state before the local step, to fall back to when an accelerated iterate is
-        // rejected; `accelerated` says whether `u` is an extrapolated iterate.
-        let mut plain = if anderson.is_some() { u.clone() } else { Vec::new() };
-        let mut backup = if anderson.is_some() { states.clone() } else { Vec::new() };
-        let mut accelerated = false;
         let mut last_energy = f64::INFINITY;
         for iteration in 1..=self.max_iterations {
-            // Local step.
-            let t = Instant::now();
-            if anderson.is_some() {
-                backup.copy_from_slice(&states);
-            }
-            let mut sums = local_step(&problem, &u, &mut states, &mut rotations);
-            timings.local += t.elapsed().as_secs_f64();
-
-            // Global step.
-            let t = Instant::now();
-            global_step::rhs(&self.stencil, &rotations, &mut b);
-            if accelerated {
-                // Safeguard: keep the extrapolated iterate only if its energy (with the
-                // rotations just fitted to it) is not above the last plain energy.
-                let trial = energy::arap_energy(&self.stencil, &u, &rotations) + sums.cubeness;
-                if trial <= last_energy {
-                    report.accelerated_steps += 1;
-                } else {
-                    report.rejected_steps += 1;
-                    u.copy_from_slice(&plain);
-                    states.copy_from_slice(&backup);
-                    if let Some(acc) = anderson.as_mut() {
-                        acc.reset();
-                    }
-                    timings.global += t.elapsed().as_secs_f64();
-                    let t = Instant::now();
-                    sums = local_step(&problem, &u, &mut states, &mut rotations);
-                    timings.local += t.elapsed().as_secs_f64();
-                    global_step::rhs(&self.stencil, &rotations, &mut b);
-                }
-            }
-            std::mem::swap(&mut u, &mut u_prev);
-            self.global.solve(&b, &mut scratch, &mut u);
-            let energy_arap = if self.stencil.consistent {
-                energy::arap_energy_solved(&self.stencil, &u, &b, self.global.pinned_rows())
-            } else {
-                energy::arap_energy(&self.stencil, &u, &rotations)
-            };
-            let energy_cubeness = sums.cubeness;
-            timings.global += t.elapsed().as_secs_f64();
-
-            let iters = sums.admm_iterations;
-            admm_total += iters;
-            let (reldv, max_change) = relative_change(&u, &u_prev, rest).map_err(|e| match e {
-                Error::NonFinite { stage, vertex } => {
-                    Error::NonFinite { stage, vertex: self.order[vertex] as usize }
-                }
-                e => e,
-            })?;
-            let energy = energy_arap + energy_cubeness;
-            if !energy.is_finite() {
-                return Err(Error::NonFinite { stage: "global step", vertex: 0 });
-            }
-            last_energy = energy;
+            let step =
+                self.step(&problem, &mut it, &mut u, &mut accelerator, last_energy, &mut report, iteration)?;
+            let info = step.info;
+            admm_total += step.admm_iterations;
+            last_energy = info.energy;
             report.iterations = iteration;
-            report.reldv = reldv;
-            report.energy = energy;
-            report.energy_arap = energy_arap;
-            report.energy_cubeness = energy_cubeness;
-            let info = IterationInfo {
-                iteration,
-                reldv,
-                energy,
-                energy_arap,
-                energy_cubeness,
-                admm_iterations_mean: iters as f64 / n as f64,
-            };
-            if reldv < self.reldv_tolerance || max_change <= ROUNDOFF_FLOOR {
-                report.converged = true;
-            }
+            report.reldv = info.reldv;
+            report.energy = info.energy;
+            report.energy_arap = info.energy_arap;
+            report.energy_cubeness = info.energy_cubeness;
+            report.converged = self.converged(&step);
             if observer(&info).is_break() {
                 report.stopped = !report.converged;
                 break;
@@ -392,35 +307,134 @@ impl Stylizer {
             if report.converged {
                 break;
             }
-            accelerated = false;
-            if let Some(acc) = anderson.as_mut() {
+            if let Some(acc) = accelerator.as_mut() {
                 let t = Instant::now();
-                plain.copy_from_slice(&u);
-                // u_prev = x_k, u = G(x_k).
-                accelerated = acc.extrapolate(&u_prev, &plain, &mut u);
-                // Rotation momentum (see `rigid`): the free components turn about their pins.
-                let pins = self.free.iter().map(|c| c.pin);
-                accelerated |= rigid::turn_like_last_step(&self.free_of, pins, &u_prev, &plain, &mut u);
-                timings.global += t.elapsed().as_secs_f64();
+                acc.extrapolate(&self.free_of, self.free.iter().map(|c| c.pin), &it.u_prev, &mut u);
+                it.timings.global += t.elapsed().as_secs_f64();
             }
         }
         report.admm_iterations_mean = admm_total as f64 / (n as f64 * report.iterations.max(1) as f64);
-        report.admm_not_converged = states.iter().filter(|s| !s.converged).count();
-        timings.total = timings.precompute + start.elapsed().as_secs_f64();
-        report.seconds = timings;
+        report.admm_not_converged = it.states.iter().filter(|s| !s.converged).count();
+        it.timings.total = it.timings.precompute + start.elapsed().as_secs_f64();
+        report.seconds = it.timings;
+        Ok(Stylized { positions: self.output_positions(u), report })
+    }
+
+    /// The iteration's start in the solver's frame: the rest shape, or `initial` (input order)
+    /// normalised, each free component moved so its pin is at rest.
+    fn start_positions(&self, initial: Option<&[[f64; 3]]>) -> Result<Vec<[f64; 3]>, Error> {
+        let n = self.n_vertices();
+        let rest = self.rest_mesh.positions();
+        let Some(p) = initial else { return Ok(rest.to_vec()) };
+        if p.len() != n {
+            return Err(Error::LengthMismatch { what: "initial positions", expected: n, got: p.len() });
+        }
+        if let Some(vi) = p.iter().position(|q| !q.iter().all(|x| x.is_finite())) {
+            return Err(Error::NonFinite { stage: "initial positions", vertex: vi });
+        }
+        let mut u: Vec<[f64; 3]> =
+            self.order.iter().map(|&v| self.normalization.apply(p[v as usize])).collect();
+        // The energy ignores a free component's translation and the global step puts its
+        // pin back at rest, so start there: the first `reldV` then measures a change of
+        // shape, not the start's gauge (a centroid-gauge result warm-starts as itself).
+        let to_rest: Vec<[f64; 3]> =
+            self.free.iter().map(|c| sub(rest[c.pin as usize], u[c.pin as usize])).collect();
+        self.translate_free(&mut u, &to_rest);
+        Ok(u)
+    }
+
+    /// One outer iteration from `u`: the local step (rotations fitted to `u`), the
+    /// accelerator's safeguard on an extrapolated `u`, and the global step, leaving the new
+    /// positions in `u` and the old in `it.u_prev`.
+    #[allow(clippy::too_many_arguments)]
+    fn step<T: Target>(
+        &self,
+        problem: &LocalProblem<'_, T>,
+        it: &mut Iterate<T::Split>,
+        u: &mut Vec<[f64; 3]>,
+        accelerator: &mut Option<Accelerator<T::Split>>,
+        last_energy: f64,
+        report: &mut Report,
+        iteration: usize,
+    ) -> Result<Step, Error> {
+        let t = Instant::now();
+        if let Some(acc) = accelerator.as_mut() {
+            acc.backup.copy_from_slice(&it.states);
+        }
+        let mut sums = local_step(problem, u, &mut it.states, &mut it.rotations);
+        it.timings.local += t.elapsed().as_secs_f64();
+
+        let t = Instant::now();
+        global_step::rhs(&self.stencil, &it.rotations, &mut it.b);
+        if let Some(acc) = accelerator.as_mut().filter(|a| a.extrapolated) {
+            // Safeguard: keep the extrapolated iterate only if its energy (with the rotations
+            // just fitted to it) is not above the last plain energy.
+            let trial = energy::arap_energy(&self.stencil, u, &it.rotations) + sums.cubeness;
+            if trial <= last_energy {
+                report.accelerated_steps += 1;
+            } else {
+                report.rejected_steps += 1;
+                acc.reject(u, &mut it.states);
+                it.timings.global += t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                sums = local_step(problem, u, &mut it.states, &mut it.rotations);
+                it.timings.local += t.elapsed().as_secs_f64();
+                global_step::rhs(&self.stencil, &it.rotations, &mut it.b);
+            }
+        }
+        std::mem::swap(u, &mut it.u_prev);
+        self.global.solve(&it.b, &mut it.scratch, u);
+        let energy_arap = if self.stencil.consistent {
+            energy::arap_energy_solved(&self.stencil, u, &it.b, self.global.pinned_rows())
+        } else {
+            energy::arap_energy(&self.stencil, u, &it.rotations)
+        };
+        it.timings.global += t.elapsed().as_secs_f64();
+        let energy = energy_arap + sums.cubeness;
+        if !energy.is_finite() {
+            return Err(Error::NonFinite { stage: "global step", vertex: 0 });
+        }
+        // A non-finite vertex is named in the input's numbering.
+        let (reldv, max_change) =
+            relative_change(u, &it.u_prev, self.rest_mesh.positions()).map_err(|e| match e {
+                Error::NonFinite { stage, vertex } => {
+                    Error::NonFinite { stage, vertex: self.order[vertex] as usize }
+                }
+                e => e,
+            })?;
+        let info = IterationInfo {
+            iteration,
+            reldv,
+            energy,
+            energy_arap,
+            energy_cubeness: sums.cubeness,
+            admm_iterations_mean: sums.admm_iterations as f64 / self.n_vertices() as f64,
+        };
+        Ok(Step { info, admm_iterations: sums.admm_iterations, max_change })
+    }
+
+    /// The stopping rule: `reldV` below the tolerance, or a step too small to be told from
+    /// round-off.
+    fn converged(&self, step: &Step) -> bool {
+        step.info.reldv < self.reldv_tolerance || step.max_change <= ROUNDOFF_FLOOR
+    }
+
+    /// The result in the input's frame and order: the centroid gauge applied, the solver's
+    /// normalisation undone, pinned input vertices put back.
+    fn output_positions(&self, mut u: Vec<[f64; 3]>) -> Vec<[f64; 3]> {
         if self.gauge == Gauge::Centroid {
             let to_mean: Vec<[f64; 3]> =
                 self.free_means(&u).iter().zip(&self.free).map(|(m, c)| sub(c.rest_mean, *m)).collect();
             self.translate_free(&mut u, &to_mean);
         }
-        let mut positions = vec![[0.0; 3]; n];
+        let mut positions = vec![[0.0; 3]; self.n_vertices()];
         for (&v, &q) in self.order.iter().zip(&u) {
             positions[v as usize] = self.normalization.invert(q);
         }
         for &(p, pos) in &self.pinned_input {
             positions[p as usize] = pos;
         }
-        Ok(Stylized { positions, report })
+        positions
     }
 }
 
@@ -591,4 +605,69 @@ fn resolve_pins(mesh: &TriMesh, handles: &[Handle]) -> Result<Pins, Error> {
     pinned.sort_unstable();
     pinned.dedup();
     Ok(Pins { pinned, free, components: comps })
+}
+
+/// What one outer iteration did.
+struct Step {
+    info: IterationInfo,
+    /// ADMM iterations summed over the vertices.
+    admm_iterations: u64,
+    /// The largest move of a vertex.
+    max_change: f64,
+}
+
+/// The iteration's working buffers.
+struct Iterate<Z> {
+    states: Vec<VertexState<Z>>,
+    rotations: Vec<crate::rotation::Mat3>,
+    /// The global step's right-hand side.
+    b: Vec<[f64; 3]>,
+    /// The positions before the last global step.
+    u_prev: Vec<[f64; 3]>,
+    scratch: global_step::GlobalScratch,
+    timings: Timings,
+}
+
+/// Anderson acceleration with its safeguard: the plain image `G(x_k)` of the last iteration
+/// and the ADMM states before the local step, to fall back to when an extrapolated iterate
+/// raises the energy.
+struct Accelerator<Z> {
+    anderson: Anderson,
+    plain: Vec<[f64; 3]>,
+    backup: Vec<VertexState<Z>>,
+    /// Whether the current iterate is extrapolated (and so on trial in the next step).
+    extrapolated: bool,
+}
+
+impl<Z: Copy> Accelerator<Z> {
+    fn new(m: usize, u: &[[f64; 3]], states: &[VertexState<Z>]) -> Self {
+        Self {
+            anderson: Anderson::new(m, 3 * u.len()),
+            plain: u.to_vec(),
+            backup: states.to_vec(),
+            extrapolated: false,
+        }
+    }
+
+    /// Replaces `u = G(x_k)` by the extrapolated iterate (`x_k` is `u_prev`); the free
+    /// components also turn about their pins as in the last step (see `rigid`).
+    fn extrapolate(
+        &mut self,
+        free_of: &[u32],
+        pins: impl Iterator<Item = u32>,
+        u_prev: &[[f64; 3]],
+        u: &mut [[f64; 3]],
+    ) {
+        self.plain.copy_from_slice(u);
+        self.extrapolated = self.anderson.extrapolate(u_prev, &self.plain, u);
+        self.extrapolated |= rigid::turn_like_last_step(free_of, pins, u_prev, &self.plain, u);
+    }
+
+    /// Takes the extrapolation back: the plain iterate and the ADMM states it started from.
+    fn reject(&mut self, u: &mut [[f64; 3]], states: &mut [VertexState<Z>]) {
+        u.copy_from_slice(&self.plain);
+        states.copy_from_slice(&self.backup);
+        self.anderson.reset();
+        self.extrapolated = false;
+    }
 }
