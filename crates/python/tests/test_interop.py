@@ -1,0 +1,101 @@
+"""Working beside other Python code: trimesh, threads, Ctrl-C."""
+
+import _thread
+import threading
+import time
+
+import numpy as np
+import pytest
+import trimesh
+
+import cubist
+from conftest import PEBBLE, same_bits
+
+# A stylization that runs long enough to watch: every outer iteration, no early stop.
+LONG = {"reldv_tolerance": 1e-12, "max_iterations": 400}
+
+
+def test_trimesh_round_trip(small):
+    path, V, F = small
+    scan = trimesh.load(path, process=False)
+    S, report = cubist.stylize(scan.vertices, scan.faces, lam=0.3)
+    cubic = trimesh.Trimesh(S, F, process=False)
+    assert cubic.vertices.shape == V.shape and np.array_equal(cubic.faces, F)
+    assert cubic.is_watertight and cubic.volume > 0
+    assert report["converged"]
+    # Back through trimesh's own writer and cubist's reader, bit for bit.
+    cubic.export(path.parent / "cubic.ply")
+    V_back, F_back = cubist.load(path.parent / "cubic.ply")
+    assert same_bits(V_back, S) and np.array_equal(F_back, F)
+
+
+def test_the_readme_example(tmp_path):
+    scan = trimesh.load(PEBBLE, process=False)
+    V2, F2, history = cubist.decimate(scan.vertices, scan.faces, faces=1000)
+    S, report = cubist.stylize(V2, F2, lam=0.3, nonnegative_weights=True, acceleration={"anderson": {"m": 5}})
+    cubic = trimesh.Trimesh(cubist.upsample(history, V2, S), scan.faces, process=False)
+    assert report["converged"] and cubic.is_watertight
+    # Cubic: most of the area faces along an axis.
+    aligned = np.abs(cubic.face_normals).max(axis=1) > np.cos(np.radians(10))
+    before = np.abs(scan.face_normals).max(axis=1) > np.cos(np.radians(10))
+    assert cubic.area_faces[aligned].sum() > 3 * scan.area_faces[before].sum()
+
+
+def test_the_gil_is_released_during_a_stylization(small):
+    _, V, F = small
+    result = {}
+
+    def work():
+        start = time.perf_counter()
+        result["report"] = cubist.stylize(V, F, **LONG)[1]
+        result["seconds"] = time.perf_counter() - start
+
+    worker = threading.Thread(target=work)
+    ticks = 0
+    worker.start()
+    while worker.is_alive():
+        ticks += 1
+        time.sleep(0.001)
+    worker.join()
+    assert result["report"]["iterations"] == LONG["max_iterations"]
+    # With the GIL held for the whole call this thread would wake up about once; released,
+    # it wakes up every millisecond or so (at least a fifth as often on a loaded machine).
+    assert result["seconds"] > 0.2, result
+    assert ticks > 0.2 * result["seconds"] / 0.001, (ticks, result)
+
+
+def test_ctrl_c_stops_a_stylization_at_the_next_iteration(small):
+    _, V, F = small
+    start = time.perf_counter()
+    full = cubist.stylize(V, F, **LONG)
+    whole = time.perf_counter() - start
+    assert full[1]["iterations"] == LONG["max_iterations"]
+    # Ctrl-C a tenth of the way through.
+    timer = threading.Timer(whole / 10, _thread.interrupt_main)
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        cubist.stylize(V, F, **LONG)
+    stopped = time.perf_counter() - start
+    timer.join()
+    assert stopped < whole / 2, (stopped, whole)
+    # The module keeps working afterwards.
+    assert same_bits(cubist.stylize(V, F, **LONG)[0], full[0])
+
+
+def test_results_are_plain_writeable_arrays(pebble):
+    V, F = pebble
+    V2, F2, history = cubist.decimate(V, F, faces=500)
+    for a in (V2, F2, history.coarse_positions, history.coarse_faces):
+        assert a.flags.c_contiguous and a.flags.writeable and a.flags.aligned
+    V2 += 1.0  # owned memory: nothing else sees it
+    assert not same_bits(V2, history.coarse_positions)
+
+
+def test_warnings_are_issued(small):
+    _, V, F = small
+    with pytest.warns(UserWarning, match="did not converge"):
+        _, report = cubist.stylize(V, F, max_iterations=2)
+    assert len(report["warnings"]) == 1 and not report["converged"]
+    with pytest.warns(UserWarning, match="lambda 3 is above 2"):
+        cubist.stylize(V, F, lam=3.0, max_iterations=2)
