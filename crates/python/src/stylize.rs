@@ -86,11 +86,21 @@ pub fn params(lam: f64, options: Option<&Bound<'_, PyDict>>) -> PyResult<cubist_
         return Err(input_error(format!("lam must be a finite number >= 0, got {lam}")));
     }
     map.insert("lambda".into(), Value::from(lam));
-    // A matrix given as an array or nested lists is the TOML form `{ matrix = [...] }`.
-    if let Some(o) = map.get_mut("orientation")
+    matrix_form(map.get_mut("orientation"));
+    if let Some(Value::Array(regions)) = map.get_mut("regions") {
+        for region in regions {
+            matrix_form(region.get_mut("orientation"));
+        }
+    }
+    convert::params("stylize", map)
+}
+
+/// An orientation given as a matrix (an array or nested lists) in the TOML form
+/// `{ matrix = [...] }`.
+fn matrix_form(orientation: Option<&mut Value>) {
+    if let Some(o) = orientation
         && o.is_array()
     {
         *o = serde_json::json!({ "matrix": o.take() });
     }
-    convert::params("stylize", map)
 }

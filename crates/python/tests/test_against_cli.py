@@ -105,7 +105,7 @@ def test_stylize_controls_match_a_cli_config(cli, small, tmp_path):
         orientation = { matrix = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]] }
     """
     (tmp_path / "s.toml").write_text(toml)
-    (tmp_path / "lambda.txt").write_text("".join(f"{x!r}\n" for x in lambda_map))
+    (tmp_path / "lambda.txt").write_text("".join(f"{float(x)!r}\n" for x in lambda_map))
     (tmp_path / "labels.txt").write_text("".join(f"{x}\n" for x in labels))
     cli("stylize", path, tmp_path / "s.ply", "--config", tmp_path / "s.toml", "--lambda", "0.3",
         "--lambda-map", tmp_path / "lambda.txt", "--labels", tmp_path / "labels.txt")

@@ -32,8 +32,8 @@ def test_each_function_checks_its_arrays(tetra, tmp_path, function):
         return getattr(cubist, function)(V, F)
 
     cases = [
-        (V.astype(np.float32), F, r"V must have dtype float64, got <f4"),
-        (V, F.astype(np.float64), r"F must have an integer dtype \(int32 or int64\), got <f8"),
+        (V.astype(np.float32), F, r"V must have dtype float64, got float32 \(pass V.astype\(numpy.float64\)\)"),
+        (V, F.astype(np.float64), r"F must have an integer dtype \(int32 or int64\), got float64"),
         (V, F.astype(np.int16), r"F must have an integer dtype"),
         (V[:, :2].copy(), F, r"V must have shape \(n, 3\), got shape \[4, 2\]"),
         (V.ravel(), F, r"V must have shape \(n, 3\), got shape \[12\]"),
@@ -64,7 +64,7 @@ def test_upsample_checks_its_arrays():
         cubist.upsample(history, V2, np.where(np.arange(V2.size).reshape(V2.shape) == 0, np.nan, V2))
     with pytest.raises(cubist.InputError, match=r"coarse_V must have dtype float64"):
         cubist.upsample(history, V2.astype(np.float32), V2)
-    with pytest.raises(cubist.InputError, match=r"upsample: .*does not match the history|coarse faces"):
+    with pytest.raises(cubist.InputError, match=r"upsample: undoing collapse \d+: .*the coarse mesh does not belong to this history"):
         cubist.upsample(history, V2, V2, F2[::-1].copy())
     with pytest.raises(TypeError):
         cubist.upsample("history", V2, V2)

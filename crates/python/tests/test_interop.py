@@ -11,8 +11,9 @@ import trimesh
 import cubist
 from conftest import PEBBLE, same_bits
 
-# A stylization that runs long enough to watch: every outer iteration, no early stop.
-LONG = {"reldv_tolerance": 1e-12, "max_iterations": 400}
+# A stylization of the whole pebble (10,242 vertices) that runs long enough to watch: every
+# outer iteration, no early stop.
+LONG = {"reldv_tolerance": 1e-12, "max_iterations": 100}
 
 
 def test_trimesh_round_trip(small):
@@ -23,10 +24,10 @@ def test_trimesh_round_trip(small):
     assert cubic.vertices.shape == V.shape and np.array_equal(cubic.faces, F)
     assert cubic.is_watertight and cubic.volume > 0
     assert report["converged"]
-    # Back through trimesh's own writer and cubist's reader, bit for bit.
-    cubic.export(path.parent / "cubic.ply")
-    V_back, F_back = cubist.load(path.parent / "cubic.ply")
-    assert same_bits(V_back, S) and np.array_equal(F_back, F)
+    # cubist's double-precision PLY read back by trimesh, bit for bit.
+    cubist.save(path.parent / "cubic.ply", cubic.vertices, cubic.faces)
+    back = trimesh.load(path.parent / "cubic.ply", process=False)
+    assert same_bits(np.ascontiguousarray(back.vertices), S) and np.array_equal(back.faces, F)
 
 
 def test_the_readme_example(tmp_path):
@@ -41,8 +42,8 @@ def test_the_readme_example(tmp_path):
     assert cubic.area_faces[aligned].sum() > 3 * scan.area_faces[before].sum()
 
 
-def test_the_gil_is_released_during_a_stylization(small):
-    _, V, F = small
+def test_the_gil_is_released_during_a_stylization(pebble):
+    V, F = pebble
     result = {}
 
     def work():
@@ -64,8 +65,8 @@ def test_the_gil_is_released_during_a_stylization(small):
     assert ticks > 0.2 * result["seconds"] / 0.001, (ticks, result)
 
 
-def test_ctrl_c_stops_a_stylization_at_the_next_iteration(small):
-    _, V, F = small
+def test_ctrl_c_stops_a_stylization_at_the_next_iteration(pebble):
+    V, F = pebble
     start = time.perf_counter()
     full = cubist.stylize(V, F, **LONG)
     whole = time.perf_counter() - start
