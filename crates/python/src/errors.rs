@@ -131,13 +131,9 @@ pub fn stylize(e: cubist_stylize::Error) -> Failure {
     }
 }
 
-/// An upsampling error: the history, arrays or parameters do not fit together, except for a
-/// refinement that failed on valid input.
+/// An upsampling error: the history, arrays or parameters do not fit together.
 pub fn upsample(e: cubist_upsample::Error) -> Failure {
-    match e {
-        cubist_upsample::Error::Refine(s) => stylize(s),
-        other => Failure::Input(format!("upsample: {other}")),
-    }
+    Failure::Input(format!("upsample: {e}"))
 }
 
 /// A pipeline error, by where it comes from.

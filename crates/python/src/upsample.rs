@@ -21,7 +21,7 @@ use cubist_mesh::TriMesh;
 /// Returns ``V_full``, float64 ``(n_full_vertices, 3)``, in the full mesh's vertex order (its
 /// faces are the ``F`` given to ``decimate``). The GIL is released while it runs.
 #[pyfunction]
-#[pyo3(signature = (history, coarse_V, deformed_V, coarse_F=None, *, refine=0, refine_tolerance=cubist_upsample::DEFAULT_REFINE_TOLERANCE, lam=0.2))]
+#[pyo3(signature = (history, coarse_V, deformed_V, coarse_F=None, *, refine=0, refine_tolerance=cubist_pipeline::spec::DEFAULT_REFINE_TOLERANCE, lam=0.2))]
 #[allow(non_snake_case, clippy::too_many_arguments)]
 pub fn upsample<'py>(
     py: Python<'py>,
@@ -70,14 +70,21 @@ pub fn upsample<'py>(
             "deformed_V: vertex {vi} has a non-finite coordinate {x} (axis {axis})"
         )));
     }
-    let params = cubist_upsample::Params {
-        refine_iterations: refine,
-        refine_tolerance,
-        refine_stylize: cubist_stylize::Params { lambda: lam, ..cubist_stylize::Params::default() },
-        ..cubist_upsample::Params::default()
-    };
+    if !(refine_tolerance.is_finite() && refine_tolerance > 0.0) {
+        return Err(input_error(format!("refine_tolerance must be finite and > 0, got {refine_tolerance}")));
+    }
     let out = py
-        .detach(|| cubist_upsample::upsample(h, &coarse, &deformed, &params, &mut |_, _| {}))
+        .detach(|| cubist_upsample::upsample(h, &coarse, &deformed, &Default::default(), &mut |_, _| {}))
         .map_err(errors::upsample)?;
-    positions_out(py, out.positions)
+    if refine == 0 {
+        return positions_out(py, out.positions);
+    }
+    // The refinement as `cubist upsample --refine` and the pipeline's refine stage run it.
+    let full_rest = h.full_mesh(&coarse).map_err(|e| input_error(format!("history: {e}")))?;
+    let spec = cubist_pipeline::spec::RefineSpec { iterations: refine, tolerance: refine_tolerance };
+    let params = spec.params(&cubist_stylize::Params { lambda: lam, ..cubist_stylize::Params::default() });
+    let refined = py
+        .detach(|| cubist_pipeline::stages::refine(&full_rest, &out.positions, &params, &mut |_| {}))
+        .map_err(errors::stylize)?;
+    positions_out(py, refined.positions)
 }
