@@ -10,7 +10,7 @@ import pytest
 import cubist
 
 REPO = Path(__file__).resolve().parents[3]
-PEBBLE = REPO / "data" / "pebble.ply"
+PEBBLE = REPO / "data" / "creature.ply"
 
 
 def _cli_path() -> Path:
@@ -42,14 +42,14 @@ def cli():
 
 @pytest.fixture(scope="session")
 def pebble():
-    """The demo pebble (20,480 faces) as (V, F)."""
+    """The demo creature (20,480 faces) as (V, F)."""
     return cubist.load(PEBBLE)
 
 
 @pytest.fixture(scope="session")
 def small(tmp_path_factory):
-    """The pebble decimated to 500 faces by the command line: (path, V, F)."""
-    path = tmp_path_factory.mktemp("small") / "pebble-500.ply"
+    """The demo creature decimated to 500 faces by the command line: (path, V, F)."""
+    path = tmp_path_factory.mktemp("small") / "creature-500.ply"
     binary = _cli_path()
     subprocess.run([str(binary), "--quiet", "decimate", str(PEBBLE), str(path), "--faces", "500"], check=True)
     V, F = cubist.load(path)
