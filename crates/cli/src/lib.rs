@@ -44,6 +44,9 @@ enum Command {
     Render(commands::render::Args),
     /// Run a TOML pipeline (load, clean, decimate, stylize, upsample, write) with cached stages.
     Run(commands::run::Args),
+    /// Run every scan of a batch config, several at once within a memory budget, or as a
+    /// Slurm array job.
+    Batch(commands::batch::Args),
     /// Run a parameter sweep and write cold and warm timings per stage (CSV, JSON, SVG).
     Study(commands::study::Args),
     /// Inspect and prune the pipeline cache: ls, clear, gc.
@@ -67,6 +70,7 @@ pub fn main() -> std::process::ExitCode {
         Command::Upsample(args) => commands::upsample::run(args, &ctx),
         Command::Render(args) => commands::render::run(args, &ctx),
         Command::Run(args) => commands::run::run(args, &ctx),
+        Command::Batch(args) => commands::batch::run(args, &ctx),
         Command::Study(args) => commands::study::run(args, &ctx),
         Command::Cache(args) => commands::cache::run(args, &ctx),
     };
@@ -82,7 +86,7 @@ pub fn main() -> std::process::ExitCode {
 /// An error with its cause chain, leaving out each cause whose text the message before it
 /// already holds: the crates' errors print their operating-system cause in their own words
 /// ("cannot read: it is a directory") and also hand it on as their source.
-fn error_text(e: &anyhow::Error) -> String {
+pub(crate) fn error_text(e: &anyhow::Error) -> String {
     let plain = |s: &str| {
         let s = s.split(" (os error").next().unwrap_or(s);
         s.trim_end_matches('.').to_lowercase()

@@ -90,7 +90,8 @@ pub fn write_atomically(
 /// not walked recursively and symlinks are neither followed nor removed. A candidate is removed
 /// when
 /// - its name carries this host's name and a process id, the file belongs to this user, and no
-///   such process exists (`/proc/{pid}` is absent): its writer died before renaming it; or
+///   such process runs (`/proc/{pid}` is absent, or a zombie's): its writer died before
+///   renaming it; or
 /// - it is another host's, or named without host and process id (older versions of this crate),
 ///   or the process cannot be checked here (no `/proc`, another user's file, which `/proc` may
 ///   hide the process of), and it was last modified more than 24 hours ago. A writer on another
@@ -177,13 +178,24 @@ fn is_stale(owner: &Owner<'_>, meta: &std::fs::Metadata, now: SystemTime) -> boo
         && owned_by_this_user(meta)
         && Path::new("/proc/self").exists()
     {
-        return !Path::new(&format!("/proc/{pid}")).exists();
+        return !process_runs(pid);
     }
     // A modification time in the future (clock skew between hosts) is not old.
     meta.modified()
         .ok()
         .and_then(|modified| now.duration_since(modified).ok())
         .is_some_and(|age| age > STALE_AFTER)
+}
+
+/// Whether process `pid` exists and has not ended: a zombie (state `Z`, an ended process
+/// nobody has reaped yet, as under an init that does not reap the orphans of a killed batch)
+/// writes nothing more, though its `/proc/{pid}` stays.
+fn process_runs(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        // The state follows the command name, which is in parentheses and may hold spaces.
+        Ok(stat) => stat.rfind(')').and_then(|i| stat[i + 1..].split_whitespace().next()) != Some("Z"),
+        Err(_) => Path::new(&format!("/proc/{pid}")).exists(),
+    }
 }
 
 /// Whether this process's user owns the file: `/proc` may hide other users' processes
@@ -348,6 +360,13 @@ mod tests {
         let live = file(&format!(".cubist-{host}-{me}-live01.tmp"));
         age(&live, 48);
         file(&format!(".cubist-{host}-{dead}-dead01.tmp"));
+        // A process that has ended and is not reaped yet: a zombie until the wait below.
+        let mut zombie = std::process::Command::new("true").spawn().unwrap();
+        let stat = format!("/proc/{}/stat", zombie.id());
+        while !std::fs::read_to_string(&stat).unwrap().contains(") Z ") {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        file(&format!(".cubist-{host}-{}-zomb01.tmp", zombie.id()));
         let distant_fresh = file(&format!(".cubist-elsewhere.example-{dead}-far001.tmp"));
         let distant_old = file(&format!(".cubist-elsewhere.example-{dead}-far002.tmp"));
         age(&distant_old, 25);
@@ -369,7 +388,8 @@ mod tests {
         let nested = sub.join(format!(".cubist-{host}-{dead}-nest01.tmp"));
         std::fs::write(&nested, b"x").unwrap();
 
-        assert_eq!(remove_stale_temporaries(d).unwrap(), 3);
+        assert_eq!(remove_stale_temporaries(d).unwrap(), 4);
+        zombie.wait().unwrap();
         let mut left: Vec<String> = std::fs::read_dir(d)
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

@@ -151,11 +151,7 @@ impl Config {
             last_good
         };
         apply_pipeline_defaults(&mut spec, &table);
-        let base_dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        Ok(Self { path: path.to_path_buf(), base_dir, spec, override_problems: problems })
+        Ok(Self { path: path.to_path_buf(), base_dir: base_dir_of(path), spec, override_problems: problems })
     }
 
     /// Resolves a path of the config against its directory.
@@ -168,18 +164,18 @@ impl Config {
         self.resolve(&self.spec.input.path)
     }
 
-    /// The output mesh: `[output] path`, or `out/<input stem>-cubic.ply`.
+    /// The output mesh: `[output] path`, or `[output] name` (default `{stem}-cubic.ply`)
+    /// filled in for the input, in `[output] dir` (default `out`).
     pub fn output_path(&self) -> PathBuf {
-        match &self.spec.output.path {
+        let out = &self.spec.output;
+        match &out.path {
             Some(p) => self.resolve(p),
             None => {
-                let stem = self
-                    .spec
-                    .input
-                    .path
-                    .file_stem()
-                    .map_or_else(|| "output".to_owned(), |s| s.to_string_lossy().into_owned());
-                self.base_dir.join("out").join(format!("{stem}-cubic.ply"))
+                let template = out.name.as_deref().unwrap_or(crate::spec::DEFAULT_OUTPUT_NAME);
+                // A bad template is reported by `problems`; the path is then only for messages.
+                let name =
+                    output_name(template, &self.spec.input.path).unwrap_or_else(|_| template.to_owned());
+                self.resolve(out.dir.as_deref().unwrap_or(Path::new("out"))).join(name)
             }
         }
     }
@@ -223,9 +219,88 @@ impl Config {
     /// naming its field. The input's existence is checked too (a metadata call, not work).
     pub fn problems(&self) -> Vec<Problem> {
         let mut p = self.override_problems.clone();
+        let input = &self.spec.input;
+        if input.is_batch() {
+            p.push(Problem::field(
+                "input.paths",
+                "this config names many inputs (paths, glob or [[input.scan]]); run it with `cubist batch`",
+            ));
+            return p;
+        }
+        if input.path.as_os_str().is_empty() {
+            p.push(Problem::field("input.path", "missing: name the scan to process"));
+            return p;
+        }
+        if let Some(template) = &self.spec.output.name
+            && let Err(message) = output_name(template, &input.path)
+        {
+            p.push(Problem::field("output.name", message));
+        }
         p.extend(crate::validate::static_problems(self));
         p
     }
+
+    /// A config for one scan of a batch: `table` is a whole single-run config (with
+    /// `[input] path` and no batch keys), read as if it were the file at `path`.
+    ///
+    /// # Errors
+    /// The deserialiser's message when `table` is no valid config.
+    pub fn from_table(table: toml::Table, path: &Path) -> Result<Self, String> {
+        let mut spec = Spec::deserialize(toml::Value::Table(table.clone()))
+            .map_err(|e| e.message().trim().to_owned())?;
+        apply_pipeline_defaults(&mut spec, &table);
+        Ok(Self {
+            path: path.to_path_buf(),
+            base_dir: base_dir_of(path),
+            spec,
+            override_problems: Vec::new(),
+        })
+    }
+}
+
+/// The directory a config's relative paths are resolved against: its own.
+fn base_dir_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// `[output] name`'s template filled in for `input`: `{stem}` is its file name without the
+/// extension, `{parent}` the name of the folder holding it.
+///
+/// # Errors
+/// A message naming an unknown or unclosed placeholder, or a template that is no plain file
+/// name.
+pub fn output_name(template: &str, input: &Path) -> Result<String, String> {
+    let stem = input.file_stem().map_or_else(|| "output".to_owned(), |s| s.to_string_lossy().into_owned());
+    let parent = input
+        .parent()
+        .and_then(Path::file_name)
+        .map_or_else(|| "scans".to_owned(), |s| s.to_string_lossy().into_owned());
+    let mut out = String::new();
+    let mut rest = template;
+    while let Some(open) = rest.find('{') {
+        out.push_str(&rest[..open]);
+        let Some(close) = rest[open..].find('}') else {
+            return Err(format!("{template:?}: unclosed '{{' (placeholders are {{stem}} and {{parent}})"));
+        };
+        match &rest[open + 1..open + close] {
+            "stem" => out.push_str(&stem),
+            "parent" => out.push_str(&parent),
+            other => {
+                return Err(format!(
+                    "{template:?}: unknown placeholder {{{other}}} (expected {{stem}} or {{parent}})"
+                ));
+            }
+        }
+        rest = &rest[open + close + 1..];
+    }
+    out.push_str(rest);
+    if out.is_empty() || out.contains('/') || out.contains('\\') || out == "." || out == ".." {
+        return Err(format!("{template:?}: must give a plain file name (the folder is output.dir)"));
+    }
+    Ok(out)
 }
 
 /// Sets the fields whose pipeline default differs from the stage crate's own default, where

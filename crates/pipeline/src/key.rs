@@ -141,6 +141,19 @@ pub fn stage_key(stage: Stage, input: &Key, params: &[u8], deps: &[Key]) -> Key 
     Key(*h.finalize().as_bytes())
 }
 
+/// The key of every stage of a run of `spec` on the input whose hash is `input`, in
+/// [`Stage::ALL`]'s order. Keys depend only on the input's bytes and the parameters, so they
+/// are all known before any stage runs.
+pub fn stage_keys(spec: &crate::Spec, input: &Key) -> [Key; Stage::ALL.len()] {
+    let mut keys = [Key([0; 32]); Stage::ALL.len()];
+    for stage in Stage::ALL {
+        let deps: Vec<Key> = stage.deps().iter().map(|d| keys[d.index()]).collect();
+        let params = crate::stages::params_bytes(stage, spec);
+        keys[stage.index()] = stage_key(stage, input, &params, &deps);
+    }
+    keys
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -19,6 +19,11 @@
 //! * [`run()`]: the executor; [`report`]: what a run measured; `measure`: CPU time and peak
 //!   memory from `/proc`.
 //! * [`study`]: parameter sweeps with cold and warm timings, written as CSV, JSON and SVG.
+//! * Many scans: [`batch`] expands a config naming many inputs into one config per scan;
+//!   [`estimate`] reads face counts from headers and estimates each run's peak memory;
+//!   [`shard`] splits a batch into size-balanced parts; [`plan`] orders the scans and admits
+//!   them within a memory budget; [`stamp`] tells an up-to-date output without running;
+//!   [`batch_report`] gathers every scan's stages; [`slurm`] writes the array job's script.
 //!
 //! ```
 //! use cubist_pipeline::{Config, RunOptions, Silent, Stage, run};
@@ -36,21 +41,30 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod batch;
+pub mod batch_report;
 pub mod cache;
 mod codec;
 pub mod config;
 mod error;
+pub mod estimate;
 pub mod key;
 pub mod measure;
+pub mod plan;
 mod plot;
 pub mod report;
 mod run;
+pub mod shard;
+pub mod slurm;
 pub mod spec;
 mod stage;
 pub mod stages;
+pub mod stamp;
 pub mod study;
 mod validate;
 
+pub use batch::{Batch, Scan};
+pub use batch_report::{BatchReport, ScanRecord, ScanStatus};
 pub use cache::{Cache, GcPolicy, Lookup, Payload};
 pub use config::{Config, Override};
 pub use error::{Error, Problem};

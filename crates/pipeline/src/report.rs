@@ -2,12 +2,12 @@
 
 use std::path::PathBuf;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::Stage;
 
 /// Where a stage's output came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CacheStatus {
     /// Read from a valid cache entry.
@@ -44,7 +44,7 @@ impl CacheStatus {
 }
 
 /// A stage's counts (whichever apply).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Counts {
     /// Faces of the stage's input mesh.
     pub faces_in: Option<usize>,
@@ -59,7 +59,7 @@ pub struct Counts {
 }
 
 /// One stage of a run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct StageReport {
     /// The stage.
     pub stage: Stage,

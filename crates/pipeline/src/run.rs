@@ -10,7 +10,7 @@ use crate::cache::{Cache, INFO_SLOT, Lookup};
 use crate::codec::{Reader, Writer};
 use crate::config::Config;
 use crate::error::{Error, Problem};
-use crate::key::{Key, input_hash, stage_key};
+use crate::key::{Key, input_hash, stage_keys};
 use crate::measure::{self, Probe};
 use crate::report::{CacheStatus, Counts, RunReport, StageReport};
 use crate::stages::{self, Artifact};
@@ -107,11 +107,7 @@ pub fn run(config: &Config, options: &RunOptions, observer: &mut dyn Observer) -
         observer,
     };
     if let Some(ik) = input_key {
-        for stage in Stage::ALL {
-            let deps: Vec<Key> = stage.deps().iter().filter_map(|d| exec.keys[d.index()]).collect();
-            let params = stages::params_bytes(stage, &config.spec);
-            exec.keys[stage.index()] = Some(stage_key(stage, &ik, &params, &deps));
-        }
+        exec.keys = stage_keys(&config.spec, &ik).map(Some);
         if config.spec.decimate.target_faces.is_some() {
             match exec.input_info() {
                 Ok(info) => problems.extend(validate::input_problems(config, &info)),

@@ -97,12 +97,33 @@ pub const DEFAULT_ACCELERATION: cubist_stylize::Acceleration =
 /// clamped (docs/decisions.md).
 pub const DEFAULT_NONNEGATIVE_WEIGHTS: bool = true;
 
-/// `[input]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// `[input]`: one scan (`path`, for `cubist run`) or many (`paths`, `glob` and `[[input.scan]]`
+/// entries, for `cubist batch`; see [`crate::batch`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InputSpec {
-    /// The mesh file (`.obj`, `.ply`, `.stl`), relative to the config's directory. Required.
+    /// The mesh file (`.obj`, `.ply`, `.stl`), relative to the config's directory. Required
+    /// unless the config names many inputs.
+    #[serde(default)]
     pub path: PathBuf,
+    /// A batch's scans, each relative to the config's directory; each at most once.
+    #[serde(default)]
+    pub paths: Vec<PathBuf>,
+    /// A batch's scans by pattern (`scans/**/*.ply`: `*`, `?`, `[a-z]`, `**` for any depth),
+    /// relative to the config's directory; matches in sorted order, hidden files left out.
+    #[serde(default)]
+    pub glob: Option<String>,
+    /// Per-scan overrides: each entry a `path` (a scan of `paths` or `glob`, or one more scan)
+    /// and dotted keys of the other tables (`stylize.lambda = 0.3`) that apply to it alone.
+    #[serde(default)]
+    pub scan: Vec<toml::Table>,
+}
+
+impl InputSpec {
+    /// Whether the config names its inputs as a batch (`paths`, `glob` or `[[input.scan]]`).
+    pub fn is_batch(&self) -> bool {
+        !self.paths.is_empty() || self.glob.is_some() || !self.scan.is_empty()
+    }
 }
 
 /// `[output]`.
@@ -110,11 +131,22 @@ pub struct InputSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct OutputSpec {
     /// The result file, relative to the config's directory; its extension picks the format.
-    /// Default: `out/<input stem>-cubic.ply`. Missing directories are created.
+    /// Default: `dir/name`, that is `out/<input stem>-cubic.ply`. Missing directories are
+    /// created.
     pub path: Option<PathBuf>,
+    /// The folder of the results when `path` is not given (a batch's outputs), relative to
+    /// the config's directory. Default `out`.
+    pub dir: Option<PathBuf>,
+    /// The file name of each result in `dir`: a template where `{stem}` is the input's file
+    /// name without extension and `{parent}` the name of the folder holding it. Default
+    /// [`DEFAULT_OUTPUT_NAME`]; its extension picks the format.
+    pub name: Option<String>,
     /// `"binary"` (default: little-endian PLY, binary STL) or `"ascii"`. OBJ is always text.
     pub encoding: Encoding,
 }
+
+/// [`OutputSpec::name`] when the config gives none.
+pub const DEFAULT_OUTPUT_NAME: &str = "{stem}-cubic.ply";
 
 /// How an output file is encoded.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]

@@ -1,5 +1,6 @@
 //! One module per subcommand: its clap `Args` and its `run`.
 
+pub mod batch;
 pub mod cache;
 pub mod convert;
 pub mod decimate;

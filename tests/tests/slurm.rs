@@ -1,0 +1,163 @@
+//! `cubist batch` as a Slurm array job on a real (single-node) cluster: the emitted script
+//! submitted with `sbatch --wait`, its outputs byte-identical to a local batch, its shards'
+//! reports joined into one listing every scan once; and a task cancelled mid-run that a
+//! resubmission completes.
+//!
+//! Skipped with a note when `sbatch` is absent or no controller answers, unless CUBIST_SLURM=1
+//! (as `scripts/slurm_ci.sh` sets after starting the daemons): then a missing Slurm fails.
+// End-to-end test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used)]
+
+mod common;
+mod scans;
+
+use std::fs;
+use std::path::Path;
+use std::process::Command;
+
+use common::{cubist, stderr, stdout};
+use serde_json::Value;
+
+const REQUIRED_VAR: &str = "CUBIST_SLURM";
+
+/// Whether a Slurm controller answers; otherwise a note (or a panic when required).
+fn slurm_up() -> bool {
+    let required = std::env::var_os(REQUIRED_VAR).is_some_and(|v| v == "1");
+    let answer = Command::new("sinfo").args(["-h", "-o", "%a"]).output();
+    let up = matches!(&answer, Ok(o) if o.status.success());
+    if !up {
+        let why = match answer {
+            Err(_) => "sinfo is not installed".to_owned(),
+            Ok(o) => format!("sinfo failed: {}", String::from_utf8_lossy(&o.stderr).trim()),
+        };
+        assert!(!required, "{REQUIRED_VAR}=1 but Slurm is not usable: {why}");
+        eprintln!("note: no Slurm cluster ({why}); skipping (scripts/slurm_ci.sh starts one)");
+    }
+    up
+}
+
+/// Two folders with the same scans and config: one for a local batch, one for Slurm.
+fn twin_jobs() -> (tempfile::TempDir, tempfile::TempDir, Vec<String>) {
+    let local = tempfile::tempdir().unwrap();
+    let cluster = tempfile::tempdir().unwrap();
+    let names = scans::write_scans(local.path(), 8, true);
+    assert_eq!(scans::write_scans(cluster.path(), 8, true), names);
+    scans::write_config(local.path(), "");
+    scans::write_config(cluster.path(), "");
+    (local, cluster, names)
+}
+
+fn sbatch_wait(script: &Path, extra: &[&str]) {
+    let out = Command::new("sbatch").arg("--wait").args(extra).arg(script).output().unwrap();
+    assert!(out.status.success(), "sbatch failed:\n{}\n{}", stdout(&out), stderr(&out));
+}
+
+fn summarize(config: &Path) -> (std::process::Output, Value) {
+    let merged = config.with_file_name("merged.json");
+    let out =
+        cubist().arg("batch").arg(config).arg("--summarize").arg("--report").arg(&merged).output().unwrap();
+    let json = serde_json::from_slice(&fs::read(&merged).unwrap()).unwrap();
+    (out, json)
+}
+
+#[test]
+fn array_job_matches_a_local_batch() {
+    if !slurm_up() {
+        return;
+    }
+    let (local, cluster, names) = twin_jobs();
+    assert!(names.len() >= 8);
+    let out =
+        cubist().arg("batch").arg(local.path().join("batch.toml")).args(["--jobs", "2"]).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+
+    let config = cluster.path().join("batch.toml");
+    let script = cluster.path().join("batch.sbatch");
+    let out = cubist()
+        .arg("batch")
+        .arg(&config)
+        .args(["--emit-slurm", script.to_str().unwrap(), "--array", "4", "--time", "10:00"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = fs::read_to_string(&script).unwrap();
+    assert!(text.contains("#SBATCH --array=1-4") && text.contains("#SBATCH --mem="), "{text}");
+    sbatch_wait(&script, &[]);
+
+    for i in 1..=4 {
+        assert!(cluster.path().join(format!("out/slurm/shard-{i}-of-4.json")).exists(), "shard {i}'s report");
+    }
+    let (out, merged) = summarize(&config);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let listed: Vec<&str> =
+        merged["scans"].as_array().unwrap().iter().map(|s| s["scan"].as_str().unwrap()).collect();
+    assert_eq!(listed, names.iter().map(String::as_str).collect::<Vec<_>>(), "every scan once");
+    assert!(merged["scans"].as_array().unwrap().iter().all(|s| s["status"] == "done"));
+    let shards: std::collections::BTreeSet<u64> =
+        merged["scans"].as_array().unwrap().iter().map(|s| s["shard"].as_u64().unwrap()).collect();
+    assert_eq!(shards.len(), 4, "eight scans over four tasks use every task");
+    for n in &names {
+        let a = fs::read(scans::output_of(local.path(), n)).unwrap();
+        let b = fs::read(scans::output_of(cluster.path(), n)).unwrap();
+        assert!(a == b, "{n}: the Slurm output differs from the local one");
+    }
+}
+
+#[test]
+fn a_cancelled_task_is_completed_by_resubmitting() {
+    if !slurm_up() {
+        return;
+    }
+    let (local, cluster, names) = twin_jobs();
+    let out = cubist().arg("batch").arg(local.path().join("batch.toml")).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let config = cluster.path().join("batch.toml");
+    let script = cluster.path().join("batch.sbatch");
+    let out = cubist()
+        .arg("batch")
+        .arg(&config)
+        .args(["--emit-slurm", script.to_str().unwrap(), "--array", "4"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+
+    // Submit held, cancel task 2 before it runs anything, release the rest.
+    let out = Command::new("sbatch").args(["--parsable", "--hold"]).arg(&script).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let job = stdout(&out).trim().split(';').next().unwrap().to_owned();
+    let ok = |c: &mut Command| assert!(c.status().unwrap().success());
+    ok(Command::new("scancel").arg(format!("{job}_2")));
+    ok(Command::new("scontrol").args(["release", &job]));
+    // Wait for the job to leave the queue.
+    for _ in 0..600 {
+        let q = Command::new("squeue").args(["-h", "-j", &job]).output().unwrap();
+        if stdout(&q).trim().is_empty() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+    let (out, merged) = summarize(&config);
+    assert!(!out.status.success(), "a cancelled shard must leave the batch incomplete");
+    let missing: Vec<&str> = merged["scans"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["status"] == "missing")
+        .map(|s| s["scan"].as_str().unwrap())
+        .collect();
+    assert!(!missing.is_empty(), "{merged}");
+    assert!(stderr(&out).contains("missing"), "{}", stderr(&out));
+
+    // Resubmitting only task 2 finishes the batch: the script names its shard itself.
+    sbatch_wait(&script, &["--array=2"]);
+    let (out, merged) = summarize(&config);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(merged["scans"].as_array().unwrap().iter().all(|s| s["status"] == "done"));
+    for n in &names {
+        assert!(
+            fs::read(scans::output_of(local.path(), n)).unwrap()
+                == fs::read(scans::output_of(cluster.path(), n)).unwrap(),
+            "{n}"
+        );
+    }
+}
