@@ -352,8 +352,8 @@ fn study_writes_csv_json_and_svg() {
     );
     // 2 kinds x 2 repeats x 4 combinations x (6 stages + total).
     assert_eq!(csv.lines().count(), 1 + 2 * 2 * 4 * 7);
-    // Within a cold pass, the second lambda reuses the decimation of the first.
-    assert!(csv.lines().any(|l| l.starts_with("cold,0,1,200,0.3,decimate,hit")), "{csv}");
+    // Every cold sample is computed, even where an earlier combination had the same stage.
+    assert!(csv.lines().any(|l| l.starts_with("cold,0,1,200,0.3,decimate,miss")), "{csv}");
     assert!(csv.lines().any(|l| l.starts_with("cold,1,0,200,0.1,decimate,miss")), "{csv}");
     assert!(
         csv.lines()

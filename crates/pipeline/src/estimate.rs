@@ -14,12 +14,13 @@ use std::path::Path;
 /// Resident memory of a `cubist run` before any mesh: the binary, its allocator's arenas and
 /// the thread stacks. `scripts/bench_batch.sh calibrate` measures it (the intercept of the peak
 /// against the face count, `/usr/bin/time -v` over meshes of 6k to 1M faces).
-pub const BASE_PEAK_BYTES: u64 = 40 << 20;
+pub const BASE_PEAK_BYTES: u64 = 32 << 20;
 
 /// Peak resident bytes per input face of a `cubist run` with the pipeline's defaults (the slope
-/// of the same fit, rounded up): the loaded, cleaned and upsampled meshes, the collapse history,
-/// and the cache entries being encoded all scale with the input.
-pub const PEAK_BYTES_PER_FACE: u64 = 1100;
+/// of the same fit, raised so that no measured mesh lies above the line): the loaded, cleaned
+/// and upsampled meshes, the collapse history, and the cache entries being encoded all scale
+/// with the input. A full-resolution refinement (`upsample.refine_iterations`) needs more.
+pub const PEAK_BYTES_PER_FACE: u64 = 200;
 
 /// How much of the machine's memory a batch uses when given no budget: half, leaving the
 /// rest to the page cache and to whatever else runs.

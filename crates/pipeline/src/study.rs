@@ -14,19 +14,18 @@
 //!
 //! # Procedure
 //! Combinations are run with the swept keys ordered by pipeline stage (earliest outermost,
-//! then by name), so consecutive combinations share their early stages. The study has its own
-//! cache, `OUT/cache`, never the base config's.
-//! * A **cold pass** clears that cache, then runs every combination in order. A stage is
-//!   computed the first time its key appears in the pass (a cold sample) and read from the
-//!   cache afterwards: changing `stylize.lambda` reuses load, clean and decimate, exactly as a
-//!   user changing one parameter would see it.
-//! * A **warm pass** runs every combination again with the cache full: every stage is a hit,
-//!   which measures the cost of a cached run.
+//! then by name). The study has its own cache, `OUT/cache`, never the base config's.
+//! * A **cold pass** runs every combination in order, each from an empty cache: every stage
+//!   of every run is computed, so each sample, the run's total included, is a cold one.
+//! * A **warm pass** runs every combination again with the cache full (filled by one
+//!   unrecorded run of each): every stage is a hit, which measures the cost of a cached run.
 //!
 //! `repeat` cold passes then `repeat` warm passes. Results: `OUT/study.csv` (one row per stage
 //! of every run, and a `total` row per run), `OUT/study.json` (the same plus medians per
-//! combination and stage) and `OUT/study.svg` (median cold time of each stage, and the median
-//! warm total, against the first swept key). Meshes go to `OUT/meshes/`.
+//! combination and stage, swept values as the numbers or strings they are) and `OUT/study.svg`
+//! (median cold time of each stage, and the median warm total, against the first swept key).
+//! Meshes go to `OUT/meshes/`, unless `write_meshes = false` (runs then stop after the
+//! upsample stage).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -56,6 +55,15 @@ pub struct StudySpec {
     pub set: Vec<String>,
     /// Swept keys (dotted, possibly nested as TOML tables) and their values.
     pub sweep: toml::Table,
+    /// Write each combination's mesh to `OUT/meshes/` (and its preview, when the base config
+    /// asks for one). Default `true`; `false` stops every run after the upsample stage, which
+    /// leaves the timings of the stages before it as they are.
+    #[serde(default = "yes")]
+    pub write_meshes: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn one() -> usize {
@@ -86,6 +94,8 @@ pub struct Study {
     pub set: Vec<String>,
     /// Sweeps, outermost first.
     pub sweeps: Vec<Sweep>,
+    /// Write each combination's mesh.
+    pub write_meshes: bool,
 }
 
 /// One stage of one run, as a CSV row.
@@ -97,7 +107,8 @@ pub struct Row {
     pub repeat: usize,
     /// Combination number, from 0.
     pub combination: usize,
-    /// The swept values, as text, in sweep order.
+    /// The swept values, as text, in sweep order (in JSON with their TOML types).
+    #[serde(serialize_with = "typed")]
     pub values: Vec<String>,
     /// Stage name, or `total`.
     pub stage: String,
@@ -122,7 +133,8 @@ pub struct Row {
 pub struct Summary {
     /// Combination number.
     pub combination: usize,
-    /// The swept values.
+    /// The swept values, as text (in JSON with their TOML types).
+    #[serde(serialize_with = "typed")]
     pub values: Vec<String>,
     /// Stage name or `total`.
     pub stage: String,
@@ -183,7 +195,12 @@ fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, toml::Value)>) 
     }
 }
 
-/// A value as `--set` text.
+/// Swept values in JSON as the numbers, booleans and strings they are in the study file
+/// (`5000`, not `"5000"`), parsed back from their `--set` text.
+fn typed<S: serde::Serializer>(values: &[String], s: S) -> Result<S::Ok, S::Error> {
+    values.iter().map(|v| parse_value(v)).collect::<Vec<_>>().serialize(s)
+}
+
 /// A swept value as text, as in the CSV and in `--set`.
 pub fn value_text_pub(v: &toml::Value) -> String {
     value_text(v)
@@ -251,6 +268,7 @@ impl Study {
             out,
             set: spec.set,
             sweeps,
+            write_meshes: spec.write_meshes,
         })
     }
 
@@ -334,14 +352,25 @@ impl Study {
         let cache = Cache::new(self.out.join("cache"));
         let mut rows = Vec::new();
         let mut warnings = Vec::new();
+        let options =
+            RunOptions { until: (!self.write_meshes).then_some(Stage::Upsample), ..Default::default() };
         for pass in ["cold", "warm"] {
-            for r in 0..self.repeat {
-                if pass == "cold" {
-                    cache.clear()?;
+            if pass == "warm" {
+                // The cold passes left only the last combination cached; every warm sample
+                // must be a hit.
+                for config in &configs {
+                    run(config, &options, &mut crate::Silent)?;
                 }
+            }
+            for r in 0..self.repeat {
                 for (i, (config, combo)) in configs.iter().zip(&combos).enumerate() {
+                    if pass == "cold" {
+                        // Every stage of a cold sample computed, none read from an earlier
+                        // combination's entries: its total is a whole cold run.
+                        cache.clear()?;
+                    }
                     observer.run_started(pass, r, i, &self.overrides(i, combo, &ext, preview));
-                    let report = run(config, &RunOptions::default(), observer)?;
+                    let report = run(config, &options, observer)?;
                     observer.run_finished(&report);
                     let values: Vec<String> = combo.iter().map(value_text).collect();
                     for s in &report.stages {
