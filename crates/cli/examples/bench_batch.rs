@@ -45,9 +45,10 @@ fn collection(dir: &Path) -> Vec<PathBuf> {
     }
     let mut k = 0;
     while out.len() < 16 {
-        // Tori of 2 * a * b faces, from 20k to 270k.
+        // Tori of 2 * a * b faces, from 20k to 270k, with a : b as the radii (1 : 0.3) so
+        // that the faces are near-equilateral.
         let faces = 20_000 + (250_000 * k) / 11;
-        let b = 40;
+        let b = ((faces as f64 * 0.3 / 2.0).sqrt()) as usize;
         let a = faces / (2 * b);
         let mesh = cubist_mesh::shapes::torus(a, b, 1.0, 0.3);
         let to = scans.join(format!("torus-{:06}.ply", mesh.n_faces()));
@@ -142,6 +143,10 @@ fn main() {
     println!("run in turn:      min {smin:.2} s, median {smed:.2} s");
     println!("batch --jobs 2:   min {bmin:.2} s, median {bmed:.2} s");
     println!("throughput ratio: {:.2}x (min), {:.2}x (median)", smin / bmin, smed / bmed);
+    // One more cold batch for its memory: /usr/bin/time gives the largest process (a worker),
+    // the report every scan's own peak.
+    clear("cache-batch");
+    clear("out-batch");
     let report = dir.join("batch-report.json");
     let t = Command::new("/usr/bin/time")
         .arg("-v")
@@ -154,8 +159,20 @@ fn main() {
     if let Ok(o) = t {
         let text = String::from_utf8_lossy(&o.stderr);
         if let Some(l) = text.lines().find(|l| l.contains("Maximum resident set size")) {
-            println!("up-to-date batch under /usr/bin/time -v: {}", l.trim());
+            println!("cold batch under /usr/bin/time -v: {}", l.trim());
         }
+    }
+    if let Ok(bytes) = std::fs::read(&report) {
+        let r: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+        let mut peaks: Vec<u64> =
+            r["scans"].as_array().unwrap().iter().filter_map(|s| s["peak_rss_bytes"].as_u64()).collect();
+        peaks.sort_unstable();
+        let two: u64 = peaks.iter().rev().take(2).sum();
+        println!(
+            "largest two scan peaks together {} MiB, budget {} MiB",
+            two >> 20,
+            r["memory_budget_bytes"].as_u64().unwrap_or(0) >> 20
+        );
     }
 
     // Up-to-date overhead on 100 small scans.
