@@ -56,7 +56,11 @@ impl Stage {
 }
 
 fn known_slots() -> impl Iterator<Item = Slot> {
-    Stage::ALL.into_iter().filter(|s| s.is_cached()).map(Stage::slot).chain([INFO_SLOT])
+    Stage::ALL
+        .into_iter()
+        .filter(|s| s.is_cached())
+        .map(Stage::slot)
+        .chain([INFO_SLOT, crate::stamp::OUTPUT_SLOT])
 }
 
 /// The container layout version (the header above).
