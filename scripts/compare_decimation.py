@@ -119,49 +119,87 @@ def quality(path):
     }
 
 
-def run_case(spec, cubist, work, rounds, steady):
+def prepare(spec, work):
+    """The input of case `spec` (MESH:FACES or MESH:PERCENT%) that every method gets: the mesh
+    with unreferenced vertices removed, saved as a binary PLY and as NumPy arrays in `work`.
+    Returns the mesh path, the input's face count, the target, the PLY and the arrays."""
     mesh_path, target = spec.rsplit(":", 1)
     mesh_path = Path(mesh_path)
     ms = load(mesh_path)
     ms.meshing_remove_unreferenced_vertices()
     n_faces = ms.current_mesh().face_number()
     faces = round(float(target[:-1]) / 100.0 * n_faces) if target.endswith("%") else int(target)
-    stem = f"{mesh_path.stem}-{faces}"
     src = work / f"{mesh_path.stem}-input.ply"
     if not src.exists():
         ms.save_current_mesh(str(src), binary=True)
+    m = ms.current_mesh()
+    arrays = work / f"{mesh_path.stem}-input.npz"
+    if not arrays.exists():
+        np.savez(arrays, points=m.vertex_matrix(), tris=m.face_matrix())
+    return mesh_path, n_faces, faces, src, arrays
+
+
+def cubist_calls(cubist, src, out, faces, calls, env=None):
+    """`calls` decimations of `src` to `faces` in one fresh process of the cubist binary
+    (environment `env`, default this one's); returns every call's seconds and the first
+    call's CPU seconds (None off Linux)."""
+    cmd = [cubist, str(src), str(out), "--faces", str(faces), "--repeat", str(calls)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if proc.returncode != 0:
+        raise RuntimeError(f"cubist failed on {src}: {proc.stderr}")
+    line = json.loads(proc.stdout.strip().splitlines()[-1])
+    seconds = line.get("calls_seconds") or [line["decimate_seconds"], line["warm_seconds"]]
+    return seconds, line.get("decimate_cpu_seconds")
+
+
+def fs_calls(arrays, faces, result, calls):
+    """`calls` fast-simplification calls in one fresh Python process, the last result saved
+    to `result`; returns every call's seconds and the first call's CPU seconds."""
+    cmd = [sys.executable, __file__, "--fs-worker", str(arrays), str(faces), str(result), "--fs-calls", str(calls)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"fast-simplification failed on {arrays}: {proc.stderr}")
+    t = json.loads(proc.stdout.strip().splitlines()[-1])
+    return t["calls"], t["cold_cpu"]
+
+
+def save_fs_result(result, out):
+    """Writes fast-simplification's saved arrays `result` as the binary PLY `out`."""
+    simplified = np.load(result)
+    fs = pymeshlab.MeshSet()
+    fs.add_mesh(pymeshlab.Mesh(vertex_matrix=simplified["points"], face_matrix=simplified["tris"]))
+    fs.save_current_mesh(str(out), binary=True)
+
+
+def pymeshlab_run(src, faces, out):
+    """pymeshlab's decimation of `src` to `faces`, written to `out`; returns wall and CPU
+    seconds of the call alone."""
+    pm = load(src)
+    t, c = time.perf_counter(), time.process_time()
+    pymeshlab_decimate(pm, faces)
+    wall, cpu = time.perf_counter() - t, time.process_time() - c
+    pm.save_current_mesh(str(out), binary=True)
+    return wall, cpu
+
+
+def run_case(spec, cubist, work, rounds, steady):
+    mesh_path, n_faces, faces, src, arrays = prepare(spec, work)
+    stem = f"{mesh_path.stem}-{faces}"
     rows = []
 
     # cubist and fast-simplification (each in a process of its own, see the module doc),
     # alternated `rounds` times: the times reported are medians, and the ratio line gives the
     # median of the rounds' ratios, so that the host's drift cancels within a round.
-    m = ms.current_mesh()
-    arrays = work / f"{mesh_path.stem}-input.npz"
-    if not arrays.exists():
-        np.savez(arrays, points=m.vertex_matrix(), tris=m.face_matrix())
     cubist_out = work / f"{stem}-cubist.ply"
     result = work / f"{stem}-fast-simplification.npz"
     timed = {"cubist": [], "fast-simplification": []}
     for _ in range(rounds):
-        cmd = [cubist, str(src), str(cubist_out), "--faces", str(faces), "--repeat", str(2 + steady)]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            sys.exit(f"cubist failed on {src}: {proc.stderr}")
-        line = json.loads(proc.stdout.strip().splitlines()[-1])
-        calls = line.get("calls_seconds") or [line["decimate_seconds"], line["warm_seconds"]]
-        timed["cubist"].append((calls[0], calls[1], line.get("decimate_cpu_seconds"), steady_of(calls)))
-        cmd = [sys.executable, __file__, "--fs-worker", str(arrays), str(faces), str(result), "--fs-calls", str(2 + steady)]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            sys.exit(f"fast-simplification failed on {src}: {proc.stderr}")
-        t = json.loads(proc.stdout.strip().splitlines()[-1])
-        calls = t["calls"]
-        timed["fast-simplification"].append((calls[0], calls[1], t["cold_cpu"], steady_of(calls)))
-    simplified = np.load(result)
+        calls, cpu = cubist_calls(cubist, src, cubist_out, faces, 2 + steady)
+        timed["cubist"].append((calls[0], calls[1], cpu, steady_of(calls)))
+        calls, cpu = fs_calls(arrays, faces, result, 2 + steady)
+        timed["fast-simplification"].append((calls[0], calls[1], cpu, steady_of(calls)))
     fs_out = work / f"{stem}-fast-simplification.ply"
-    fs = pymeshlab.MeshSet()
-    fs.add_mesh(pymeshlab.Mesh(vertex_matrix=simplified["points"], face_matrix=simplified["tris"]))
-    fs.save_current_mesh(str(fs_out), binary=True)
+    save_fs_result(result, fs_out)
     steady_s = {}
     for name, out in (("cubist", cubist_out), ("fast-simplification", fs_out)):
         cold, warm, cpu, steady_s[name] = (median_or_none(column) for column in zip(*timed[name]))
@@ -173,13 +211,8 @@ def run_case(spec, cubist, work, rounds, steady):
     if steady:
         ratio["steady times"] = (steady_s["cubist"], steady_s["fast-simplification"])
 
-    # pymeshlab
-    pm = load(src)
-    t, c = time.perf_counter(), time.process_time()
-    pymeshlab_decimate(pm, faces)
-    wall, cpu = time.perf_counter() - t, time.process_time() - c
     out = work / f"{stem}-pymeshlab.ply"
-    pm.save_current_mesh(str(out), binary=True)
+    wall, cpu = pymeshlab_run(src, faces, out)
     rows.append(("pymeshlab", wall, None, cpu, out))
 
     inp = quality(src)
@@ -205,13 +238,13 @@ def median_or_none(values):
 
 
 def fs_worker(arrays, faces, result, calls):
-    """fast-simplification called `calls` times (at least two) in this fresh process; prints the
+    """fast-simplification called `calls` times (at least once) in this fresh process; prints the
     times as JSON."""
     data = np.load(arrays)
     points = np.ascontiguousarray(data["points"], dtype=np.float64)
     tris = np.ascontiguousarray(data["tris"], dtype=np.int64)
     times = []
-    for _ in range(max(calls, 2)):
+    for _ in range(max(calls, 1)):
         t, c = time.perf_counter(), time.process_time()
         p_out, f_out = fast_simplification.simplify(points, tris, target_count=faces)
         times.append((time.perf_counter() - t, time.process_time() - c))
@@ -252,7 +285,10 @@ def main():
         print(header)
         print("-" * len(header))
         for spec in cases:
-            name, n_faces, faces, inp, results, ratio = run_case(spec, args.cubist, work, args.rounds, args.steady)
+            try:
+                name, n_faces, faces, inp, results, ratio = run_case(spec, args.cubist, work, args.rounds, args.steady)
+            except RuntimeError as e:
+                sys.exit(str(e))
             print(
                 f"{name:<20} {faces:>7} {'(input)':<20} {'':>7} {'':>7} {'':>6} {n_faces:>6} {'':>24} {'':>24} "
                 f"{inp['nm_edges']:>8} {inp['nm_vertices']:>8} {inp['boundary_edges']:>9} {inp['self_intersecting']:>8}"
