@@ -35,6 +35,7 @@ import sys
 import tempfile
 import time
 import traceback
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -51,11 +52,11 @@ IGEA_1M = MESHES / "igea-loop-1m.ply"
 NEEDED_MESHES = ["igea-loop-1m.ply", "igea.ply", "bumpy.obj"]
 
 # Repeats per mode. Every timing is a set of samples from alternated rounds; a pipeline round
-# is four cold-ish runs of the 1M scan, a stylization round converges bumpy and igea on one
-# thread and on two.
+# is four runs of the 1M scan; a stylization round converges bumpy on one thread and on two,
+# and every fifth round igea too (converging it takes a minute of CPU).
 MODES = {
-    "quick": {"decimation": 5, "stylize": 2, "upsample": 5, "io": 5, "pipeline": 5, "demo": 10},
-    "full": {"decimation": 11, "stylize": 5, "upsample": 11, "io": 11, "pipeline": 11, "demo": 21},
+    "quick": {"decimation": 5, "stylize": 5, "upsample": 5, "io": 5, "pipeline": 5, "demo": 10},
+    "full": {"decimation": 11, "stylize": 15, "upsample": 11, "io": 11, "pipeline": 11, "demo": 21},
 }
 COMPARISONS = ["decimation", "stylize", "upsample", "io", "pipeline", "demo"]
 
@@ -165,7 +166,7 @@ class Build:
         self.target = Path(self.env.get("CARGO_TARGET_DIR", ROOT / "target"))
         self.artifacts = {}
         self.errors = {}
-        self.commands = {}
+        self.command = None
 
     def describe(self):
         return {
@@ -174,45 +175,51 @@ class Build:
             "target_dir": shell([self.target]),
         }
 
-    def plan(self):
-        cubist = ["cargo", "build", "--release", "--locked", "-p", "cubist", "--bin", "cubist"]
-        example = ["cargo", "build", "--release", "--locked", "-p", "cubist-decimate", "--example", "decimate_file"]
-        bench = ["cargo", "bench", "--locked", "--no-run", "--message-format=json"]
-        return {
-            "cubist": cubist,
-            "decimate_file": example,
-            "stylize_bench": bench + ["-p", "cubist-stylize", "--bench", "stylize"],
-            "upsample_bench": bench + ["-p", "cubist-upsample", "--bench", "upsample"],
-            "io_bench": bench + ["-p", "cubist-io", "--bench", "io"],
-        }
+    # What each artifact is: (package, target kind, target name).
+    TARGETS = {
+        "cubist": ("cubist", "bin", "cubist"),
+        "decimate_file": ("cubist-decimate", "example", "decimate_file"),
+        "stylize_bench": ("cubist-stylize", "bench", "stylize"),
+        "upsample_bench": ("cubist-upsample", "bench", "upsample"),
+        "io_bench": ("cubist-io", "bench", "io"),
+    }
+
+    def plan(self, names):
+        """One cargo invocation for every artifact in `names`: the release profile throughout,
+        and one feature resolution, so that no dependency is built twice."""
+        cmd = ["cargo", "build", "--release", "--locked"]
+        for name in names:
+            package, kind, target = self.TARGETS[name]
+            cmd += ["-p", package, f"--{kind}", target]
+        return cmd
 
     def prefix(self):
         return f'RUSTFLAGS="{TUNED_RUSTFLAGS}" CARGO_TARGET_DIR=target/tuned ' if self.tuned else ""
 
     def build(self, names):
-        for name, cmd in self.plan().items():
-            if name not in names:
+        if not names:
+            return
+        cmd = self.plan(names)
+        self.command = self.prefix() + shell(cmd)
+        print(f"bench: building: {self.command}", file=sys.stderr, flush=True)
+        proc = subprocess.run(cmd + ["--message-format=json"], capture_output=True, text=True, env=self.env, cwd=ROOT)
+        if proc.returncode != 0:
+            self.errors = {name: f"`{self.command}` failed:\n{tail(proc.stderr)}" for name in names}
+            return
+        for line in proc.stdout.splitlines():
+            try:
+                msg = json.loads(line)
+            except json.JSONDecodeError:
                 continue
-            self.commands[name] = self.prefix() + shell(cmd)
-            print(f"bench: building {name}: {self.commands[name]}", file=sys.stderr, flush=True)
-            proc = subprocess.run(cmd, capture_output=True, text=True, env=self.env, cwd=ROOT)
-            if proc.returncode != 0:
-                self.errors[name] = f"`{self.commands[name]}` failed:\n{tail(proc.stderr)}"
+            if msg.get("reason") != "compiler-artifact" or not msg.get("executable"):
                 continue
-            if name == "cubist":
-                self.artifacts[name] = self.target / "release" / "cubist"
-            elif name == "decimate_file":
-                self.artifacts[name] = self.target / "release" / "examples" / "decimate_file"
-            else:
-                for line in proc.stdout.splitlines():
-                    try:
-                        msg = json.loads(line)
-                    except json.JSONDecodeError:
-                        continue
-                    if msg.get("reason") == "compiler-artifact" and msg.get("executable"):
-                        self.artifacts[name] = Path(msg["executable"])
-                if name not in self.artifacts:
-                    self.errors[name] = f"`{self.commands[name]}` named no bench executable"
+            target = msg.get("target", {})
+            for name, (_, kind, target_name) in self.TARGETS.items():
+                if target.get("name") == target_name and kind in target.get("kind", []):
+                    self.artifacts[name] = Path(msg["executable"])
+        for name in names:
+            if name not in self.artifacts:
+                self.errors[name] = f"`{self.command}` named no executable for {name}"
 
     def get(self, name):
         if name in self.errors:
@@ -249,10 +256,15 @@ def ratio_cell(st, unit="x"):
     return f"{st['median']:.2f}{unit} ({st['min']:.2f}-{st['max']:.2f})"
 
 
+def faster(r, digits=1):
+    """A speed ratio (anchor time / cubist time) in words."""
+    return f"{r:.{digits}f}x faster" if r >= 1 else f"{1 / r:.{digits}f}x slower"
+
+
 STATS_HEADER = ["", "min", "median", "max", "n"]
 
 
-def decimation(build, rounds, work):
+def decimation(build, rounds, work, full):
     sys.path.insert(0, str(SCRIPTS))
     import compare_decimation as cd
 
@@ -283,19 +295,31 @@ def decimation(build, rounds, work):
                     calls, c_cpu = cd.cubist_calls(exe, c["src"], out, faces, 1, env=threads(n))
                 samples[faces, who].append(calls[0])
                 cpu[faces, who].append(c_cpu)
-    # Quality once per case: cubist's output is the same at any thread count.
-    quality = {}
-    pm_time = {}
+    # Quality once per case: cubist's output is the same at any thread count. A measurement
+    # samples as many points as the input has faces (fewer moved the maximum by 15 %), about
+    # 16 s of CPU each, so --quick measures the headline pair only, two at a time.
+    methods = ("cubist", "fast-simplification", "pymeshlab")
+    jobs = [(f, who) for f in targets for who in methods] if full else [(5000, "cubist"), (5000, "pymeshlab")]
+    outputs, pm_time = {}, {}
     for faces in targets:
-        c = cases[faces]
-        fs_out = work / f"fs-{faces}.ply"
-        cd.save_fs_result(work / f"fs-{faces}.npz", fs_out)
-        pm_out = work / f"pymeshlab-{faces}.ply"
-        pm_time[faces] = cd.pymeshlab_run(c["src"], faces, pm_out)
-        for who, path in (("cubist", work / f"cubist-{faces}.ply"), ("fast-simplification", fs_out), ("pymeshlab", pm_out)):
-            (fm, fx), (cm, cx) = cd.hausdorff(c["src"], path, max(c["n_faces"], 100_000))
-            got = cd.load(path).current_mesh().face_number()
-            quality[faces, who] = {"faces": got, "full_to_coarse": [fm, fx], "coarse_to_full": [cm, cx]}
+        outputs[faces, "cubist"] = work / f"cubist-{faces}.ply"
+        outputs[faces, "fast-simplification"] = work / f"fs-{faces}.ply"
+        cd.save_fs_result(work / f"fs-{faces}.npz", outputs[faces, "fast-simplification"])
+        if (faces, "pymeshlab") in jobs:
+            outputs[faces, "pymeshlab"] = work / f"pymeshlab-{faces}.ply"
+            pm_time[faces] = cd.pymeshlab_run(cases[faces]["src"], faces, outputs[faces, "pymeshlab"])
+
+    def measure(job):
+        # Each measurement is a process of its own (meshmetrics.py), so two threads run two.
+        c, path = cases[job[0]], outputs[job]
+        (fm, fx), (cm, cx) = cd.hausdorff(c["src"], path, max(c["n_faces"], 100_000))
+        return {"full_to_coarse": [fm, fx], "coarse_to_full": [cm, cx]}
+
+    with ThreadPoolExecutor(2) as pool:
+        quality = dict(zip(jobs, pool.map(measure, jobs)))
+    for job, q in quality.items():
+        loaded = cd.load(outputs[job])
+        q["faces"] = loaded.current_mesh().face_number()
 
     raw = {"input_faces": cases[targets[0]]["n_faces"], "cases": {}}
     timing_rows, ratio_rows, quality_rows, headline = [], [], [], []
@@ -308,8 +332,8 @@ def decimation(build, rounds, work):
             "seconds": {k: v for k, v in st.items()},
             "cpu_seconds_first_call": {k: cpu[faces, k] for k in st},
             "ratio_to_fast_simplification": {f"cubist-{n}": ratios[n] for n in (1, 2)},
-            "pymeshlab_seconds": {"wall": pm_time[faces][0], "cpu": pm_time[faces][1]},
-            "quality": {who: quality[faces, who] for who in ("cubist", "fast-simplification", "pymeshlab")},
+            "pymeshlab_seconds": {"wall": pm_time[faces][0], "cpu": pm_time[faces][1]} if faces in pm_time else None,
+            "quality": {who: quality[faces, who] for who in methods if (faces, who) in quality},
         }
         timing_rows += [
             row3(f"{faces:,} faces: cubist, one thread", st["cubist-1"], fmt_s),
@@ -320,7 +344,9 @@ def decimation(build, rounds, work):
             [f"{faces:,} faces: cubist one thread / fast-simplification", ratio_cell(ratios[1])],
             [f"{faces:,} faces: cubist two threads / fast-simplification", ratio_cell(ratios[2])],
         ]
-        for who in ("cubist", "fast-simplification", "pymeshlab"):
+        for who in methods:
+            if (faces, who) not in quality:
+                continue
             q = quality[faces, who]
             quality_rows.append(
                 [f"{faces:,}", who, f"{q['faces']:,}"]
@@ -341,10 +367,10 @@ def decimation(build, rounds, work):
     q, p = quality[5000, "cubist"], quality[5000, "pymeshlab"]
     headline.append(
         [
-            "decimation quality, 5,000 faces: Hausdorff mean / max coarse to full, % of the diagonal",
-            f"{q['coarse_to_full'][0]:.4f} / {q['coarse_to_full'][1]:.3f}",
-            f"pymeshlab: {p['coarse_to_full'][0]:.4f} / {p['coarse_to_full'][1]:.3f}",
-            f"{q['coarse_to_full'][0] / p['coarse_to_full'][0]:.2f} / {q['coarse_to_full'][1] / p['coarse_to_full'][1]:.2f}",
+            "decimation quality, 5,000 faces: Hausdorff mean / max from the input to the result, % of the diagonal",
+            f"{q['full_to_coarse'][0]:.4f} / {q['full_to_coarse'][1]:.3f}",
+            f"pymeshlab: {p['full_to_coarse'][0]:.4f} / {p['full_to_coarse'][1]:.3f}",
+            f"{q['full_to_coarse'][0] / p['full_to_coarse'][0]:.2f} / {q['full_to_coarse'][1] / p['full_to_coarse'][1]:.2f}",
             f"`{bench_cmd('decimation')}`",
         ]
     )
@@ -409,17 +435,17 @@ def parse_stylize(text):
     return runs
 
 
-def stylize(build, rounds, work):
+def stylize(build, rounds, work, full):
     exe = build.get("stylize_bench")
     meshes = ["bumpy.obj", "igea.ply"]
-    cmd = [exe, *(MESHES / m for m in meshes)]
     samples = {}
     reference = {}
     vertices = {}
-    for _ in range(rounds):
-        out = run(cmd).stdout
+    for r in range(rounds):
+        these = [m for m in meshes if m == "bumpy.obj" or r % 5 == 0]
+        out = run([exe, *(MESHES / m for m in these)]).stdout
         runs = parse_stylize(out)
-        for mesh in meshes:
+        for mesh in these:
             for threads in (1, 2):
                 got = runs.get((mesh, threads))
                 if not got or "ms_per_iteration" not in got:
@@ -441,7 +467,7 @@ def stylize(build, rounds, work):
             ref = reference[mesh]
             if "ms_per_iteration" in ref:
                 r = stats([ref["ms_per_iteration"] / x for x in per_it["samples"]])
-                ratio_rows.append([f"{label}: per iteration", f"{ref['ms_per_iteration']} ms", ratio_cell(r, "x faster")])
+                ratio_rows.append([f"{label}: per iteration", f"{ref['ms_per_iteration']} ms", ratio_cell(r, "x the speed")])
                 raw["runs"][f"{mesh}/{threads}"]["speedup_per_iteration"] = r
                 if threads == 1 or mesh == "bumpy.obj":
                     headline.append(
@@ -450,13 +476,13 @@ def stylize(build, rounds, work):
                             f"{'one thread' if threads == 1 else 'two threads'}",
                             fmt_ms(per_it["median"]),
                             f"the authors' program, one core: {ref['ms_per_iteration']} ms (quoted, not re-run)",
-                            f"{r['median']:.1f}x faster",
+                            faster(r["median"]),
                             f"`{bench_cmd('stylize')}`",
                         ]
                     )
             if "precompute_s" in ref:
                 r = stats([ref["precompute_s"] / x for x in pre["samples"]])
-                ratio_rows.append([f"{label}: precomputation", f"{ref['precompute_s']} s", ratio_cell(r, "x faster")])
+                ratio_rows.append([f"{label}: precomputation", f"{ref['precompute_s']} s", ratio_cell(r, "x the speed")])
                 raw["runs"][f"{mesh}/{threads}"]["speedup_precompute"] = r
                 if threads == 1:
                     headline.append(
@@ -464,14 +490,14 @@ def stylize(build, rounds, work):
                             f"stylize `{mesh}` ({vertices[mesh] / 1e3:.0f}k vertices), precomputation, one thread",
                             fmt_s(pre["median"]),
                             f"the authors' program: {ref['precompute_s']} s (quoted)",
-                            f"{r['median']:.1f}x faster",
+                            faster(r["median"]),
                             f"`{bench_cmd('stylize')}`",
                         ]
                     )
         one = samples[mesh, 1, "ms_per_iteration"]
         two = samples[mesh, 2, "ms_per_iteration"]
         r = stats([a / b for a, b in zip(one, two)])
-        ratio_rows.append([f"{mesh}: two threads against one, per iteration", "one thread", ratio_cell(r, "x faster")])
+        ratio_rows.append([f"{mesh}: two threads against one, per iteration", "one thread", ratio_cell(r, "x the speed")])
         raw["runs"][f"{mesh}/two_threads_speedup"] = r
         if mesh == "igea.ply":
             headline.append(
@@ -479,12 +505,13 @@ def stylize(build, rounds, work):
                     f"stylize `{mesh}` ({vertices[mesh] / 1e3:.0f}k vertices), per outer iteration, two threads",
                     fmt_ms(stats(two)["median"]),
                     f"one thread, same run: {fmt_ms(stats(one)['median'])}",
-                    f"{r['median']:.2f}x faster",
+                    faster(r["median"], 2),
                     f"`{bench_cmd('stylize')}`",
                 ]
             )
     return {
-        "lead": "Cubic stylization to convergence at the default settings, on one thread and on two, beside the "
+        "lead": "Cubic stylization to convergence at the default settings, on one thread and on two (igea in every "
+        "fifth round only), beside the "
         "authors' program rebuilt from their code and run serially (g++ -O3 -march=native); its figures are "
         "constants quoted in the stylize bench, since that program is not part of the project.",
         "tables": [
@@ -504,7 +531,7 @@ UPSAMPLE_KEPT = re.compile(
 UPSAMPLE_HEAD = re.compile(r"^\S+: (?P<coarse>\d+) -> (?P<full>\d+) faces")
 
 
-def upsample(build, rounds, work):
+def upsample(build, rounds, work, full):
     exe = build.get("upsample_bench")
     env = dict(os.environ)
     env["CUBIST_BENCH_KEPT_ONLY"] = "1"
@@ -562,7 +589,7 @@ IO_LINE = re.compile(r"^(?P<label>.+?)\s+min\s+(?P<min>[\d.]+) ms\s+median\s+(?P
 IO_STEPS = {"plain": "plain fs::read (ply)", "read": "read_mesh (binary ply)", "write": "write binary ply"}
 
 
-def io(build, rounds, work):
+def io(build, rounds, work, full):
     exe = build.get("io_bench")
     env = dict(os.environ)
     env["CUBIST_BENCH_REPEATS"] = "1"
@@ -666,7 +693,7 @@ PIPELINE_KINDS = {
 }
 
 
-def pipeline(build, rounds, work):
+def pipeline(build, rounds, work, full):
     exe = build.get("cubist")
     config = ROOT / "configs" / "igea-1m.toml"
     runs = {k: [] for k in PIPELINE_KINDS}
@@ -711,7 +738,7 @@ def pipeline(build, rounds, work):
     for k, label in PIPELINE_KINDS.items():
         rows.append(row3(f"{label}: wall", st[k]["wall_s"], fmt_s))
         rows.append(row3(f"{label}: CPU", st[k]["cpu_s"], fmt_s))
-        rows.append(row3(f"{label}: peak RSS, MiB (`time -v`)", st[k]["max_rss_bytes"], mib))
+        rows.append(row3(f"{label}: peak RSS after the last stage's reset, MiB (`time -v`)", st[k]["max_rss_bytes"], mib))
         if st[k]["report_peak_rss_bytes"]:
             rows.append(row3(f"{label}: peak RSS, MiB (the report)", st[k]["report_peak_rss_bytes"], mib))
     rows.append(row3("cache written by a cold run, MiB", stats(cache_bytes), mib))
@@ -737,7 +764,9 @@ def pipeline(build, rounds, work):
         "lead": f"`cubist run configs/igea-1m.toml` ({faces_m} faces, decimated to 20,000, {threads} threads), each run "
         "a fresh process under `/usr/bin/time -v`, output and cache in a temporary directory. Each round makes a "
         "cold run into an empty cache, the identical rerun and the rerun with only `stylize.lambda` changed, and a "
-        "cold run with the cache off, alternating which comes first; ratios are taken within each round.",
+        "cold run with the cache off, alternating which comes first; ratios are taken within each round. The true "
+        "peak is the report's: cubist resets the kernel's high-water mark at each stage to measure the stage's own "
+        "peak, which resets the figure `time -v` reads too.",
         "tables": [
             ("Pipeline on the 1M scan", STATS_HEADER, rows),
             (
@@ -745,8 +774,8 @@ def pipeline(build, rounds, work):
                 ["", "ratio"],
                 [
                     ["cold with cache / cold without", ratio_cell(ratios["cache_on_vs_off"])],
-                    ["cold / lambda-only rerun", ratio_cell(ratios["lambda_speedup"], "x faster")],
-                    ["cold / identical rerun", ratio_cell(ratios["identical_speedup"], "x faster")],
+                    ["cold / lambda-only rerun", ratio_cell(ratios["lambda_speedup"], "x the speed")],
+                    ["cold / identical rerun", ratio_cell(ratios["identical_speedup"], "x the speed")],
                 ],
             ),
             ("Cold run by stage (medians; peak RSS at the stage's end, MiB)", ["stage", "wall", "peak RSS"], stage_rows),
@@ -755,7 +784,7 @@ def pipeline(build, rounds, work):
             [
                 f"`cubist run configs/igea-1m.toml`, cold ({faces_m} faces), wall / CPU / peak RSS",
                 f"{fmt_s(cold_st['wall_s']['median'])} / {fmt_s(cold_st['cpu_s']['median'])} / "
-                f"{mib(cold_st['max_rss_bytes']['median'])} MiB",
+                f"{mib((cold_st['report_peak_rss_bytes'] or cold_st['max_rss_bytes'])['median'])} MiB",
                 f"cache off: {fmt_s(st['cold_off']['wall_s']['median'])}",
                 f"{ratios['cache_on_vs_off']['median']:.2f}x the time",
                 cmd,
@@ -764,14 +793,14 @@ def pipeline(build, rounds, work):
                 "same, rerun with only `stylize.lambda` changed",
                 fmt_s(st["lambda"]["wall_s"]["median"]),
                 f"the cold run: {fmt_s(cold_st['wall_s']['median'])}",
-                f"{ratios['lambda_speedup']['median']:.1f}x faster",
+                faster(ratios["lambda_speedup"]["median"]),
                 cmd,
             ],
             [
                 "same, identical rerun",
                 fmt_s(st["identical"]["wall_s"]["median"]),
                 f"the cold run: {fmt_s(cold_st['wall_s']['median'])}",
-                f"{ratios['identical_speedup']['median']:.0f}x faster",
+                faster(ratios["identical_speedup"]["median"], 0),
                 cmd,
             ],
         ]
@@ -799,7 +828,7 @@ def pipeline(build, rounds, work):
     }
 
 
-def demo(build, rounds, work):
+def demo(build, rounds, work, full):
     exe = build.get("cubist")
     config = ROOT / "configs" / "demo.toml"
     samples = []
@@ -903,7 +932,7 @@ def render_md(meta, results):
                 ["memory", f"{m['memory_gib']} GiB"],
                 ["kernel", m["kernel"]],
                 ["commit", f"{g['commit']}{' (dirty tree)' if g['dirty'] else ''}"],
-                ["rustc", meta["rustc"] or "unknown"],
+                ["rustc", re.sub(r" \d{4}-\d{2}-\d{2}\)", ")", meta["rustc"] or "unknown")],
                 [
                     "build",
                     f"{b['flavour']}, release"
@@ -970,9 +999,7 @@ def main():
     needed = sorted({a for c in chosen for a in NEEDS[c]})
     if args.dry_run:
         print(f"mode {mode_name}, build {build.describe()['flavour']}")
-        for name, cmd in build.plan().items():
-            if name in needed:
-                print(f"build {name}: {build.prefix()}{shell(cmd)}")
+        print(f"build: {build.prefix()}{shell(build.plan(needed))}")
         for c in chosen:
             print(f"run {c}: {rounds[c]} rounds")
         return
@@ -996,7 +1023,7 @@ def main():
         "build": build.describe(),
     }
     build.build(needed)
-    meta["build"]["commands"] = build.commands
+    meta["build"]["command"] = build.command
     results = {}
     with tempfile.TemporaryDirectory(prefix="cubist-bench-") as tmp:
         for c in chosen:
@@ -1005,7 +1032,7 @@ def main():
             t = time.perf_counter()
             print(f"bench: {c} ({rounds[c]} rounds)", file=sys.stderr, flush=True)
             try:
-                res = globals()[c](build, rounds[c], work)
+                res = globals()[c](build, rounds[c], work, mode_name == "full")
                 res["status"] = "ok"
             except Failed as e:
                 res = {"status": "failed", "error": str(e)}
