@@ -55,7 +55,7 @@ NEEDED_MESHES = ["igea-loop-1m.ply", "igea.ply", "bumpy.obj"]
 # is four runs of the 1M scan; a stylization round converges bumpy on one thread and on two,
 # and every fifth round igea too (converging it takes a minute of CPU).
 MODES = {
-    "quick": {"decimation": 5, "stylize": 5, "upsample": 5, "io": 5, "pipeline": 5, "demo": 10},
+    "quick": {"decimation": 5, "stylize": 5, "upsample": 5, "io": 3, "pipeline": 4, "demo": 10},
     "full": {"decimation": 11, "stylize": 15, "upsample": 11, "io": 11, "pipeline": 11, "demo": 21},
 }
 COMPARISONS = ["decimation", "stylize", "upsample", "io", "pipeline", "demo"]
@@ -375,7 +375,7 @@ def decimation(build, rounds, work, full):
         ]
     )
     commands = [
-        f"RAYON_NUM_THREADS=1 {shell([exe, IGEA_1M, 'OUT.ply', '--faces', 5000, '--repeat', 1])}"
+        f"`RAYON_NUM_THREADS=1 {shell([exe, IGEA_1M, 'OUT.ply', '--faces', 5000, '--repeat', 1])}`"
         " (times the decimation call alone, history included; prints one JSON line)",
         "fast-simplification 0.2.0 `simplify(points, tris, target_count=N)` in a fresh Python process"
         " (`scripts/compare_decimation.py --fs-worker`)",
@@ -519,7 +519,7 @@ def stylize(build, rounds, work, full):
             ("Against the authors' program (median of the samples, min-max)", ["", "reference", "ratio"], ratio_rows),
         ],
         "headline": headline,
-        "commands": [f"{build.prefix()}cargo bench -p cubist-stylize --bench stylize -- {' '.join('../shared/meshes/' + m for m in meshes)}"],
+        "commands": [f"`{build.prefix()}cargo bench -p cubist-stylize --bench stylize -- {' '.join('../shared/meshes/' + m for m in meshes)}`"],
         "raw": raw,
     }
 
@@ -580,7 +580,7 @@ def upsample(build, rounds, work, full):
                 f"`{bench_cmd('upsample')}`",
             ]
         ],
-        "commands": [f"{build.prefix()}CUBIST_BENCH_KEPT_ONLY=1 cargo bench -p cubist-upsample --bench upsample"],
+        "commands": [f"`{build.prefix()}CUBIST_BENCH_KEPT_ONLY=1 cargo bench -p cubist-upsample --bench upsample`"],
         "raw": {"faces": faces, "upsample_s": st, "decode_s": dst, "cpu_s": stats(cpu), "peak_rss_mb": stats(rss), "ratio": ratio},
     }
 
@@ -640,7 +640,7 @@ def io(build, rounds, work, full):
                 cmd,
             ],
         ],
-        "commands": [f"{build.prefix()}CUBIST_BENCH_REPEATS=1 cargo bench -p cubist-io --bench io"],
+        "commands": [f"`{build.prefix()}CUBIST_BENCH_REPEATS=1 cargo bench -p cubist-io --bench io`"],
         "raw": {"seconds": st, "read_ratio": read_r, "write_ratio": write_r},
     }
 
