@@ -49,21 +49,21 @@ def worker(method, arrays, faces, calls):
         import cubist
 
         def call():
-            V2, F2, _ = cubist.decimate(V, F, faces=faces)
-            return len(F2)
+            return cubist.decimate(V, F, faces=faces)
     else:
         import fast_simplification
 
         def call():
-            _, F2 = fast_simplification.simplify(V, F, target_count=faces)
-            return len(F2)
+            return fast_simplification.simplify(V, F, target_count=faces)
 
-    times, reached = [], None
+    times, result = [], None
     for _ in range(calls):
+        # The previous result is freed before the clock starts, as the example frees its own.
+        result = None
         start = time.perf_counter()
-        reached = call()
+        result = call()
         times.append(time.perf_counter() - start)
-    print(json.dumps({"calls": times, "faces": reached}))
+    print(json.dumps({"calls": times, "faces": len(result[1])}))
 
 
 def run_worker(method, arrays, faces, calls):

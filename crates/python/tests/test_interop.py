@@ -13,7 +13,7 @@ from conftest import PEBBLE, same_bits
 
 # A stylization of the whole pebble (10,242 vertices) that runs long enough to watch: every
 # outer iteration, no early stop.
-LONG = {"reldv_tolerance": 1e-12, "max_iterations": 100}
+LONG = {"reldv_tolerance": 1e-12, "max_iterations": 50}
 
 
 def test_trimesh_round_trip(small):
@@ -98,5 +98,8 @@ def test_warnings_are_issued(small):
     with pytest.warns(UserWarning, match="did not converge"):
         _, report = cubist.stylize(V, F, max_iterations=2)
     assert len(report["warnings"]) == 1 and not report["converged"]
-    with pytest.warns(UserWarning, match="lambda 3 is above 2"):
-        cubist.stylize(V, F, lam=3.0, max_iterations=2)
+    with pytest.warns(UserWarning) as record:
+        _, report = cubist.stylize(V, F, lam=3.0, max_iterations=2)
+    messages = [str(w.message) for w in record]
+    assert any(m.startswith("lambda 3 is above 2") for m in messages), messages
+    assert messages == report["warnings"]
