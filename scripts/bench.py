@@ -738,7 +738,7 @@ def pipeline(build, rounds, work, full):
     for k, label in PIPELINE_KINDS.items():
         rows.append(row3(f"{label}: wall", st[k]["wall_s"], fmt_s))
         rows.append(row3(f"{label}: CPU", st[k]["cpu_s"], fmt_s))
-        rows.append(row3(f"{label}: peak RSS after the last stage's reset, MiB (`time -v`)", st[k]["max_rss_bytes"], mib))
+        rows.append(row3(f"{label}: peak RSS, MiB (`time -v`)", st[k]["max_rss_bytes"], mib))
         if st[k]["report_peak_rss_bytes"]:
             rows.append(row3(f"{label}: peak RSS, MiB (the report)", st[k]["report_peak_rss_bytes"], mib))
     rows.append(row3("cache written by a cold run, MiB", stats(cache_bytes), mib))
@@ -764,9 +764,8 @@ def pipeline(build, rounds, work, full):
         "lead": f"`cubist run configs/igea-1m.toml` ({faces_m} faces, decimated to 20,000, {threads} threads), each run "
         "a fresh process under `/usr/bin/time -v`, output and cache in a temporary directory. Each round makes a "
         "cold run into an empty cache, the identical rerun and the rerun with only `stylize.lambda` changed, and a "
-        "cold run with the cache off, alternating which comes first; ratios are taken within each round. The true "
-        "peak is the report's: cubist resets the kernel's high-water mark at each stage to measure the stage's own "
-        "peak, which resets the figure `time -v` reads too.",
+        "cold run with the cache off, alternating which comes first; ratios are taken within each round. The "
+        "report's peak is the process's high-water mark, the figure `time -v` reads.",
         "tables": [
             ("Pipeline on the 1M scan", STATS_HEADER, rows),
             (
