@@ -46,7 +46,12 @@ fn batch_writes_what_run_writes_and_a_rerun_skips_it() {
     for s in r["scans"].as_array().unwrap() {
         let stages: Vec<&str> =
             s["stages"].as_array().unwrap().iter().map(|st| st["cache"].as_str().unwrap()).collect();
-        assert_eq!(stages, ["uncached", "miss", "miss", "miss", "miss", "skipped", "uncached"], "{}", s["scan"]);
+        assert_eq!(
+            stages,
+            ["uncached", "miss", "miss", "miss", "miss", "skipped", "uncached"],
+            "{}",
+            s["scan"]
+        );
         assert!(s["peak_rss_bytes"].as_u64().unwrap() > 0);
         assert!(s["faces"].as_u64().unwrap() >= 320);
     }
