@@ -34,11 +34,13 @@ fn typed_values_cold_samples_and_no_meshes() {
     for row in json["rows"].as_array().unwrap() {
         let (pass, stage, cache) =
             (row["pass"].as_str().unwrap(), row["stage"].as_str().unwrap(), row["cache"].as_str().unwrap());
-        if pass == "cold" && stage != "total" && stage != "write" {
-            assert_eq!(cache, "miss", "{row}");
-        }
-        if stage == "write" {
-            assert_eq!(cache, "skipped", "{row}");
+        // The load is never cached (parsed again), the refinement is off, the write not run.
+        match stage {
+            "load" => assert_eq!(cache, "-", "{row}"),
+            "refine" | "write" => assert_eq!(cache, "skipped", "{row}"),
+            "total" => {}
+            _ if pass == "cold" => assert_eq!(cache, "miss", "{row}"),
+            _ => {}
         }
     }
     let meshes = fs::read_dir(dir.path().join("results/meshes")).map_or(0, |rd| rd.count());
