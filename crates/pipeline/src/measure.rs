@@ -139,8 +139,9 @@ impl Probe {
         let sampled = self.sampler.map(Sampler::finish);
         let mark = peak_rss_bytes();
         let peak_rss_bytes = match (self.mark, mark, sampled) {
-            // The stage raised the process's mark: that is its peak, exactly.
-            (Some(before), Some(after), _) if after > before => Some(after),
+            // The stage raised the process's mark: that is its peak (the kernel folds some
+            // counters in lazily, so a sample may still be higher).
+            (Some(before), Some(after), seen) if after > before => Some(after.max(seen.unwrap_or(0))),
             (_, _, Some(seen)) => Some(seen),
             (_, after, None) => after,
         };
@@ -159,19 +160,17 @@ mod tests {
         assert!(peak_rss_bytes().unwrap() > 0);
     }
 
-    /// A stage that allocates and touches 64 MiB above the process's earlier mark reports a
-    /// peak at least that much above where it started, and the process's mark agrees.
+    /// A stage that allocates and touches 256 MiB, far more than the test process holds
+    /// otherwise, reports a peak that includes it.
     #[test]
     #[cfg(target_os = "linux")]
     fn a_stage_peak_sees_its_own_allocation() {
-        let before = rss_bytes().unwrap();
         let probe = Probe::sampled();
-        let block = vec![1u8; 64 << 20];
+        let block = vec![1u8; 256 << 20];
         std::thread::sleep(SAMPLE_EVERY * 3);
         let m = probe.stop();
         assert!(block.iter().all(|&b| b == 1));
         let peak = m.peak_rss_bytes.unwrap();
-        assert!(peak >= before + (60 << 20), "peak {peak} from {before}");
-        assert!(peak_rss_bytes().unwrap() >= peak);
+        assert!(peak >= 250 << 20, "peak {peak}");
     }
 }
