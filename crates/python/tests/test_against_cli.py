@@ -184,7 +184,7 @@ def test_run_matches_the_cli(cli, tmp_path):
     report = cubist.run(_config(tmp_path, "py.toml"), stylize={"lambda": 0.3})
     expected = (tmp_path / "out-cli.toml.ply").read_bytes()
     assert (tmp_path / "out-py.toml.ply").read_bytes() == expected
-    assert [s["stage"] for s in report["stages"]] == ["load", "clean", "decimate", "stylize", "upsample", "write"]
+    assert [s["stage"] for s in report["stages"]] == ["load", "clean", "decimate", "stylize", "upsample", "refine", "write"]
     assert all(s["cache"] != "hit" for s in report["stages"])
     # The same run again reads every stage from the cache; a dotted override recomputes
     # from the stylization on.
