@@ -149,7 +149,8 @@ def git_state():
 
 def rustc_version():
     proc = subprocess.run(["rustc", "-V"], capture_output=True, text=True, cwd=ROOT)
-    return proc.stdout.strip() or None
+    # The release's commit names the toolchain; its build date is not part of the machine.
+    return re.sub(r" \d{4}-\d{2}-\d{2}\)", ")", proc.stdout.strip()) or None
 
 
 class Build:
@@ -931,7 +932,7 @@ def render_md(meta, results):
                 ["memory", f"{m['memory_gib']} GiB"],
                 ["kernel", m["kernel"]],
                 ["commit", f"{g['commit']}{' (dirty tree)' if g['dirty'] else ''}"],
-                ["rustc", re.sub(r" \d{4}-\d{2}-\d{2}\)", ")", meta["rustc"] or "unknown")],
+                ["rustc", meta["rustc"] or "unknown"],
                 [
                     "build",
                     f"{b['flavour']}, release"
