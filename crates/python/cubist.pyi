@@ -215,7 +215,8 @@ def upsample(
 
     ``coarse_F`` is needed only for a history read from a file. ``refine`` full-resolution
     stylization iterations (cubeness weight ``lam``) follow, stopping once reldV falls below
-    ``refine_tolerance``. Returns ``V_full`` in the full mesh's vertex order (its faces are
+    ``refine_tolerance``; Ctrl-C stops them at the next iteration and raises
+    ``KeyboardInterrupt``. Returns ``V_full`` in the full mesh's vertex order (its faces are
     the ``F`` given to ``decimate``).
     """
 
@@ -235,5 +236,7 @@ def run(
     the same tables (relative paths resolve against the working directory). Overrides are
     type-checked as ``--set``: ``stylize={"lambda": 0.4}`` or ``**{"stylize.lambda": 0.4}``.
     Returns the run report (what ``--report`` writes); raises ``InputError`` listing every
-    problem of an invalid config.
+    problem of an invalid config. Ctrl-C stops the run before its next stage or at the next
+    stylize or refine iteration and raises ``KeyboardInterrupt``; the stopped stage caches
+    and writes nothing.
     """

@@ -86,6 +86,13 @@ pub enum Error {
         /// Its error, with the cause chain.
         message: String,
     },
+    /// The observer asked the run to stop ([`Observer::interrupted`](crate::Observer::interrupted));
+    /// `stage` computed nothing (an iterating stage stopped at an iteration's end).
+    #[error("interrupted during the {stage} stage; it cached and wrote nothing")]
+    Interrupted {
+        /// The stage that was starting or running.
+        stage: Stage,
+    },
     /// `[checks] strict` is set and a stage's result is suspect.
     #[error("{stage} stage: the result is suspect and [checks] strict is set:{}", .warnings.iter().map(|w| format!("\n  {w}")).collect::<String>())]
     Suspect {

@@ -12,6 +12,8 @@ use crate::config::Config;
 use crate::error::{Error, Problem};
 use crate::key::{Key, input_hash, stage_keys};
 use crate::measure::{self, Probe};
+use std::ops::ControlFlow;
+
 use crate::report::{CacheStatus, Counts, RunReport, StageReport};
 use crate::stages::{self, Artifact};
 use crate::validate::{self, InputInfo};
@@ -43,6 +45,17 @@ pub trait Observer {
     fn warning(&mut self, _message: &str) {}
     /// Something routine worth a line (a target the input already meets).
     fn note(&mut self, _message: &str) {}
+    /// Whether the run should stop (the user pressed Ctrl-C): asked before each stage starts
+    /// computing and after each stylize or refine iteration. When it answers yes the run ends
+    /// with [`Error::Interrupted`] and the stage in progress caches and writes nothing.
+    fn interrupted(&mut self) -> bool {
+        false
+    }
+}
+
+/// Whether an iterating stage goes on, from [`Observer::interrupted`].
+fn go_on(observer: &mut dyn Observer) -> ControlFlow<()> {
+    if observer.interrupted() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
 }
 
 /// An [`Observer`] that ignores everything.
@@ -282,6 +295,9 @@ impl Exec<'_> {
         for &dep in &deps {
             self.ensure(dep)?;
         }
+        if self.observer.interrupted() {
+            return Err(Error::Interrupted { stage });
+        }
         self.observer.stage_started(stage, true);
         let probe = Probe::sampled();
         let mut artifact = self.compute(stage)?;
@@ -365,7 +381,8 @@ impl Exec<'_> {
                 }
                 let observer = &mut *self.observer;
                 stages::stylize(spec, decimated, &mut |info| {
-                    observer.iteration(info, spec.stylize.reldv_tolerance)
+                    observer.iteration(info, spec.stylize.reldv_tolerance);
+                    go_on(observer)
                 })
             }
             Stage::Upsample => {
@@ -387,7 +404,8 @@ impl Exec<'_> {
                 };
                 let observer = &mut *self.observer;
                 stages::refine_stage(spec, upsampled, cleaned, &mut |info| {
-                    observer.iteration(info, spec.refine.tolerance)
+                    observer.iteration(info, spec.refine.tolerance);
+                    go_on(observer)
                 })
             }
             Stage::Write => {

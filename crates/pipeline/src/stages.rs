@@ -1,5 +1,6 @@
 //! What each stage computes, its canonical parameters, and how its output is cached.
 
+use std::ops::ControlFlow;
 use std::path::Path;
 
 use cubist_mesh::{History, TriMesh};
@@ -353,17 +354,16 @@ pub fn decimate(
 pub fn stylize(
     spec: &Spec,
     decimated: &Artifact,
-    progress: &mut dyn FnMut(&cubist_stylize::IterationInfo),
+    progress: &mut dyn FnMut(&cubist_stylize::IterationInfo) -> ControlFlow<()>,
 ) -> Result<Artifact, Error> {
     let Artifact::Decimated { coarse, .. } = decimated else { return Err(wrong(Stage::Stylize)) };
     let err = |e: cubist_stylize::Error| Error::Stage { stage: Stage::Stylize, message: e.to_string() };
     let s = cubist_stylize::Stylizer::new(coarse, &spec.stylize).map_err(err)?;
-    let out = s
-        .run(None, &mut |info| {
-            progress(info);
-            std::ops::ControlFlow::Continue(())
-        })
-        .map_err(err)?;
+    let mut stopped = false;
+    let out = s.run(None, &mut watch(progress, &mut stopped)).map_err(err)?;
+    if stopped {
+        return Err(Error::Interrupted { stage: Stage::Stylize });
+    }
     let mut report = to_json(&out.report);
     let mut warnings = spec.stylize.warnings();
     warnings.extend(out.report.warnings(&spec.stylize));
@@ -405,7 +405,7 @@ pub fn refine_stage(
     spec: &Spec,
     upsampled: &Artifact,
     cleaned: &Artifact,
-    progress: &mut dyn FnMut(&cubist_stylize::IterationInfo),
+    progress: &mut dyn FnMut(&cubist_stylize::IterationInfo) -> ControlFlow<()>,
 ) -> Result<Artifact, Error> {
     let (Artifact::Upsampled { mesh: start, .. }, Artifact::Cleaned { mesh: rest, .. }) =
         (upsampled, cleaned)
@@ -413,8 +413,12 @@ pub fn refine_stage(
         return Err(wrong(Stage::Refine));
     };
     let params = spec.refine.params(&spec.stylize);
-    let out = refine(rest, start.positions(), &params, progress)
+    let mut stopped = false;
+    let out = refine(rest, start.positions(), &params, &mut watch(progress, &mut stopped))
         .map_err(|e| Error::Stage { stage: Stage::Refine, message: e.to_string() })?;
+    if stopped {
+        return Err(Error::Interrupted { stage: Stage::Refine });
+    }
     let mut report = to_json(&out.report);
     // Stopping at the iteration cap is the point of a short refinement, not a suspect result;
     // what else the stylizer flags (unconverged local steps) still warns.
@@ -440,12 +444,21 @@ pub fn refine(
     rest: &TriMesh,
     start: &[[f64; 3]],
     params: &cubist_stylize::Params,
-    progress: &mut dyn FnMut(&cubist_stylize::IterationInfo),
+    progress: &mut dyn FnMut(&cubist_stylize::IterationInfo) -> ControlFlow<()>,
 ) -> Result<cubist_stylize::Stylized, cubist_stylize::Error> {
-    cubist_stylize::Stylizer::new(rest, params)?.run(Some(start), &mut |info| {
-        progress(info);
-        std::ops::ControlFlow::Continue(())
-    })
+    cubist_stylize::Stylizer::new(rest, params)?.run(Some(start), progress)
+}
+
+/// `progress`, noting in `stopped` whether it stopped the run.
+fn watch<'a>(
+    progress: &'a mut dyn FnMut(&cubist_stylize::IterationInfo) -> ControlFlow<()>,
+    stopped: &'a mut bool,
+) -> impl FnMut(&cubist_stylize::IterationInfo) -> ControlFlow<()> + 'a {
+    move |info| {
+        let flow = progress(info);
+        *stopped |= flow.is_break();
+        flow
+    }
 }
 
 /// The mesh the write stage writes, from the last computing stage's artifact.

@@ -23,6 +23,7 @@ mod convert;
 mod decimate;
 mod errors;
 mod files;
+mod interrupt;
 mod run;
 mod stylize;
 mod upsample;

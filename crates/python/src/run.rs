@@ -8,15 +8,23 @@ use serde_json::Value;
 
 use crate::convert;
 use crate::errors::{self, Failure, input_error};
+use crate::interrupt::{Stop, interruptible};
 use cubist_pipeline::{Config, Observer, RunOptions, Stage};
 
-/// Keeps the run's warnings, to issue them as Python warnings once the GIL is held again.
-#[derive(Default)]
-struct Warnings(Vec<String>);
+/// Keeps the run's warnings, to issue them as Python warnings once the GIL is held again,
+/// and stops the run after Ctrl-C.
+struct Watch<'a> {
+    warnings: Vec<String>,
+    stop: &'a Stop,
+}
 
-impl Observer for Warnings {
+impl Observer for Watch<'_> {
     fn warning(&mut self, message: &str) {
-        self.0.push(message.to_owned());
+        self.warnings.push(message.to_owned());
+    }
+
+    fn interrupted(&mut self) -> bool {
+        self.stop.requested()
     }
 }
 
@@ -58,7 +66,8 @@ fn stage(name: &str, value: Option<String>) -> PyResult<Option<Stage>> {
 /// Returns the run report as a dict (what ``--report`` writes; also written to
 /// ``[report] path`` when the config sets it). Warnings are also issued as ``UserWarning``s.
 /// Raises ``InputError`` listing every problem of an invalid config. The GIL is released
-/// while it runs.
+/// while it runs; Ctrl-C stops it before its next stage or at the next stylize or refine
+/// iteration, caching and writing nothing of that stage, and raises ``KeyboardInterrupt``.
 #[pyfunction]
 #[pyo3(signature = (config, *, from_stage=None, until=None, force=false, threads=None, **overrides))]
 pub fn run<'py>(
@@ -86,10 +95,10 @@ pub fn run<'py>(
         py.detach(|| Config::load(&path, &sets)).map_err(errors::pipeline)?
     };
     let options = RunOptions { from: stage("from_stage", from_stage)?, until: stage("until", until)?, force };
-    let mut warnings = Warnings::default();
-    let report = py.detach(|| -> Result<Value, Failure> {
+    let (report, warnings) = interruptible(py, |stop| {
+        let mut watch = Watch { warnings: Vec::new(), stop };
         let report =
-            cubist_pipeline::with_threads(threads, || cubist_pipeline::run(&config, &options, &mut warnings))
+            cubist_pipeline::with_threads(threads, || cubist_pipeline::run(&config, &options, &mut watch))
                 .and_then(|r| r)
                 .map_err(errors::pipeline)?;
         let doc = serde_json::to_value(&report).map_err(|e| Failure::Compute(e.to_string()))?;
@@ -98,9 +107,9 @@ pub fn run<'py>(
             cubist_io::write_atomically(&path, |w| std::io::Write::write_all(w, &text))
                 .map_err(|e| Failure::File(format!("writing the report {}: {e}", path.display())))?;
         }
-        Ok(doc)
+        Ok((doc, watch.warnings))
     })?;
-    for w in &warnings.0 {
+    for w in &warnings {
         crate::warn(py, w)?;
     }
     convert::to_py(py, &report)

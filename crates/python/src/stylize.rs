@@ -9,19 +9,12 @@ use serde_json::Value;
 use crate::arrays::{Positions, mesh_in, positions_out};
 use crate::convert;
 use crate::errors::{self, Failure, input_error};
+use crate::interrupt::{Stop, interruptible};
 
-/// The observer of a stylization run from Python: it stops the run at the first iteration
-/// after a signal handler raised (Ctrl-C's `KeyboardInterrupt`), keeping the exception.
-pub fn interruptible(
-    raised: &mut Option<PyErr>,
-) -> impl FnMut(&cubist_stylize::IterationInfo) -> ControlFlow<()> + '_ {
-    move |_| match Python::attach(|py| py.check_signals()) {
-        Ok(()) => ControlFlow::Continue(()),
-        Err(e) => {
-            *raised = Some(e);
-            ControlFlow::Break(())
-        }
-    }
+/// The observer of a stylization from Python: it stops the run at the end of the first
+/// iteration after Ctrl-C.
+pub fn until_stopped(stop: &Stop) -> impl FnMut(&cubist_stylize::IterationInfo) -> ControlFlow<()> + '_ {
+    move |_| if stop.requested() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
 }
 
 /// Cubic stylization [Liu and Jacobson 2019]: deforms the mesh so that it looks cubic while
@@ -57,14 +50,9 @@ pub fn stylize<'py>(
     let params = params(lam, options)?;
     params.validate().map_err(errors::stylize)?;
     let mesh = mesh_in("V", V, "F", F)?;
-    let out = py.detach(|| {
+    let out = interruptible(py, |stop| {
         let stylizer = cubist_stylize::Stylizer::new(&mesh, &params).map_err(errors::stylize)?;
-        let mut raised = None;
-        let out = stylizer.run(None, &mut interruptible(&mut raised)).map_err(errors::stylize)?;
-        match raised {
-            Some(e) => Err(Failure::Python(e)),
-            None => Ok(out),
-        }
+        stylizer.run(None, &mut until_stopped(stop)).map_err(errors::stylize)
     })?;
     let mut warnings = params.warnings();
     warnings.extend(out.report.warnings(&params));

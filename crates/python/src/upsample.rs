@@ -5,6 +5,8 @@ use pyo3::prelude::*;
 use crate::arrays::{Positions, faces_in, mesh_error, positions_in, positions_out};
 use crate::decimate::History;
 use crate::errors::{self, input_error};
+use crate::interrupt::interruptible;
+use crate::stylize::until_stopped;
 use cubist_mesh::TriMesh;
 
 /// Affine progressive-mesh upsampling [Manson and Schaefer 2011], as ``cubist upsample``:
@@ -19,7 +21,8 @@ use cubist_mesh::TriMesh;
 /// upsampling, stopping early once reldV falls below ``refine_tolerance``.
 ///
 /// Returns ``V_full``, float64 ``(n_full_vertices, 3)``, in the full mesh's vertex order (its
-/// faces are the ``F`` given to ``decimate``). The GIL is released while it runs.
+/// faces are the ``F`` given to ``decimate``). The GIL is released while it runs; Ctrl-C
+/// stops the refinement at the next iteration and raises ``KeyboardInterrupt``.
 #[pyfunction]
 #[pyo3(signature = (history, coarse_V, deformed_V, coarse_F=None, *, refine=0, refine_tolerance=cubist_pipeline::spec::DEFAULT_REFINE_TOLERANCE, lam=0.2))]
 #[allow(non_snake_case, clippy::too_many_arguments)]
@@ -83,8 +86,9 @@ pub fn upsample<'py>(
     let full_rest = h.full_mesh(&coarse).map_err(|e| input_error(format!("history: {e}")))?;
     let spec = cubist_pipeline::spec::RefineSpec { iterations: refine, tolerance: refine_tolerance };
     let params = spec.params(&cubist_stylize::Params { lambda: lam, ..cubist_stylize::Params::default() });
-    let refined = py
-        .detach(|| cubist_pipeline::stages::refine(&full_rest, &out.positions, &params, &mut |_| {}))
-        .map_err(errors::stylize)?;
+    let refined = interruptible(py, |stop| {
+        cubist_pipeline::stages::refine(&full_rest, &out.positions, &params, &mut until_stopped(stop))
+            .map_err(errors::stylize)
+    })?;
     positions_out(py, refined.positions)
 }

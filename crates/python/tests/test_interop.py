@@ -11,6 +11,19 @@ import trimesh
 import cubist
 from conftest import PEBBLE, same_bits
 
+
+def _interrupted(call, after):
+    """Runs `call` with Ctrl-C pressed `after` seconds in; returns how long it took to raise
+    KeyboardInterrupt."""
+    timer = threading.Timer(after, _thread.interrupt_main)
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        call()
+    stopped = time.perf_counter() - start
+    timer.join()
+    return stopped
+
 # A stylization of the whole pebble (10,242 vertices) that runs long enough to watch: every
 # outer iteration, no early stop.
 LONG = {"reldv_tolerance": 1e-12, "max_iterations": 50}
@@ -65,7 +78,6 @@ def test_the_gil_is_released_during_a_stylization(pebble):
     assert ticks > 0.2 * result["seconds"] / 0.001, (ticks, result)
 
 
-@pytest.mark.xfail(reason="on the demo creature the interrupt is not seen before the call returns; unresolved", strict=False)
 def test_ctrl_c_stops_a_stylization_at_the_next_iteration(pebble):
     V, F = pebble
     # Timed warm (a second call), so that the interrupt lands inside the call it is aimed at.
@@ -75,16 +87,36 @@ def test_ctrl_c_stops_a_stylization_at_the_next_iteration(pebble):
     whole = time.perf_counter() - start
     assert full[1]["iterations"] == LONG["max_iterations"]
     # Ctrl-C a tenth of the way through.
-    timer = threading.Timer(whole / 10, _thread.interrupt_main)
-    start = time.perf_counter()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        cubist.stylize(V, F, **LONG)
-    stopped = time.perf_counter() - start
-    timer.join()
+    stopped = _interrupted(lambda: cubist.stylize(V, F, **LONG), whole / 10)
     assert stopped < whole / 2, (stopped, whole)
     # The module keeps working afterwards.
     assert same_bits(cubist.stylize(V, F, **LONG)[0], full[0])
+
+
+def test_ctrl_c_stops_a_pipeline_run_and_caches_nothing_partial(tmp_path):
+    config = {
+        "input": {"path": str(PEBBLE)},
+        "output": {"path": str(tmp_path / "out.ply")},
+        "cache": {"dir": str(tmp_path / "cache")},
+        "decimate": {"target_faces": 1000},
+        "refine": {"iterations": 60, "tolerance": 1e-12},
+    }
+    cubist.run(config)
+    expected = (tmp_path / "out.ply").read_bytes()
+    (tmp_path / "out.ply").unlink()
+    # Timed warm: every stage but the full-resolution refinement (and the write) from the cache.
+    start = time.perf_counter()
+    cubist.run(config, from_stage="refine")
+    whole = time.perf_counter() - start
+    (tmp_path / "out.ply").unlink()
+    stopped = _interrupted(lambda: cubist.run(config, from_stage="refine"), whole / 10)
+    assert stopped < whole / 2, (stopped, whole)
+    assert not (tmp_path / "out.ply").exists()
+    # The interrupted refinement left the first run's entry as it was: read back, it gives
+    # the same bytes.
+    report = cubist.run(config)
+    assert {s["stage"]: s["cache"] for s in report["stages"]}["refine"] == "hit"
+    assert (tmp_path / "out.ply").read_bytes() == expected
 
 
 def test_results_are_plain_writeable_arrays(pebble):

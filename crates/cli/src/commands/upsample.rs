@@ -92,6 +92,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         let mut bar = ctx.bar("refine");
         let refined = cubist_pipeline::stages::refine(&full_rest, mesh.positions(), &params, &mut |info| {
             bar.set(info.iteration as u64, Some(args.refine as u64), String::new);
+            std::ops::ControlFlow::Continue(())
         })
         .context("refining at full resolution")?;
         bar.finish();
