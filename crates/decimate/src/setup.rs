@@ -3,12 +3,11 @@
 
 use cubist_mesh::geometry::Aabb;
 use cubist_mesh::math::{Vec3, add, cross, dot, normalized, scale, sub};
-use cubist_mesh::{RemovedFace, TriMesh};
+use cubist_mesh::{FanScratch, RemovedFace, TriMesh};
 use rayon::prelude::*;
 
 use crate::Params;
 use crate::adjacency::Adjacency;
-use crate::fan::Fan;
 use crate::guards::{FaceCheck, Marks};
 use crate::latency::PREFETCH_FROM;
 use crate::quadric::Quadric;
@@ -173,13 +172,13 @@ fn classify_vertices(
     (0..pos.len())
         .into_par_iter()
         .with_min_len(1024)
-        .map_init(Fan::default, |fan, v| {
-            let (manifold, boundary) = fan.analyse(v, adj.faces_of(v), faces);
+        .map_init(FanScratch::default, |fan, v| {
+            let shape = fan.classify(v as u32, adj.faces_of(v), faces);
             Vertex {
                 pos: pos[v],
-                locked: locked[v] || !manifold,
-                boundary,
-                pinned: lock_boundary && boundary,
+                locked: locked[v] || !shape.is_manifold(),
+                boundary: shape.boundary,
+                pinned: lock_boundary && shape.boundary,
                 ..Vertex::default()
             }
         })
@@ -211,13 +210,13 @@ fn face_quadric([p0, p1, p2]: [Vec3; 3]) -> Option<Quadric> {
 /// section 6.2]: the plane through the edge perpendicular to its face, weighted by
 /// `boundary_weight |e|^2`. Each edge once, from its smaller endpoint.
 fn fill_boundary_quadrics(verts: &mut [Vertex], adj: &Adjacency, faces: &[[u32; 3]], boundary_weight: f64) {
-    let mut fan = Fan::default();
+    let mut fan = FanScratch::default();
     for v in 0..verts.len() {
         if !verts[v].boundary {
             continue;
         }
-        fan.analyse(v, adj.faces_of(v), faces);
-        for &(u, count, li) in &fan.edges {
+        fan.classify(v as u32, adj.faces_of(v), faces);
+        for &(u, count, li) in fan.edges() {
             if count != 1 || (u as usize) < v {
                 continue;
             }

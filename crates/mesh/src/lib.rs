@@ -23,6 +23,7 @@
 pub mod clean;
 mod connectivity;
 mod error;
+pub mod fan;
 pub mod geometry;
 mod laplacian;
 pub mod math;
@@ -35,6 +36,7 @@ mod trimesh;
 pub use clean::{CleanParams, CleanReport, Cleaned, Seams, Weld, clean};
 pub use connectivity::{Edges, VertexFaces};
 pub use error::Error;
+pub use fan::{FanScratch, FanShape};
 pub use laplacian::{CsrMatrix, cotan_laplacian, cotan_laplacian_with_face_entries};
 pub use normalize::Normalization;
 pub use topology::{Components, Topology};

@@ -4,7 +4,7 @@
 //! Everything here is combinatorial (positions are never read) and deterministic: loops and
 //! components are numbered by their smallest vertex or face in index order.
 
-use crate::{Edges, TriMesh, VertexFaces};
+use crate::{Edges, FanScratch, TriMesh, VertexFaces};
 
 /// Disjoint-set forest with path halving and union by index (the smaller root wins, so the
 /// result does not depend on the order of unions).
@@ -130,44 +130,12 @@ pub fn boundary_loops(mesh: &TriMesh, edges: &Edges) -> Vec<Vec<u32>> {
 }
 
 /// Vertices whose incident faces do not form a single edge-connected fan (a "bowtie" or a
-/// vertex where separate sheets touch), in increasing order.
-pub fn non_manifold_vertices(mesh: &TriMesh, edges: &Edges) -> Vec<u32> {
-    let faces = mesh.faces();
-    // Union-find over face corners: two corners of the same vertex are joined when their faces
-    // share an edge through that vertex. The number of root corners at a vertex is its number
-    // of fans.
-    let corner = |fi: u32, v: u32| -> u32 {
-        let f = faces[fi as usize];
-        let k = (0..3).find(|&k| f[k] == v).unwrap_or(0);
-        fi * 3 + k as u32
-    };
-    let mut uf = UnionFind::new(faces.len() * 3);
-    for ei in 0..edges.len() {
-        let fs = edges.faces_of(ei);
-        if fs.len() < 2 {
-            continue;
-        }
-        for v in edges.endpoints(ei) {
-            let c0 = corner(fs[0], v);
-            for &fj in &fs[1..] {
-                uf.union(c0, corner(fj, v));
-            }
-        }
-    }
-    let mut fans = vec![0u32; mesh.n_vertices()];
-    for (fi, f) in faces.iter().enumerate() {
-        for (k, &v) in f.iter().enumerate() {
-            // A repeated corner in a degenerate face is the same corner as its first occurrence.
-            if f[..k].contains(&v) {
-                continue;
-            }
-            let c = (fi * 3 + k) as u32;
-            if uf.find(c) == c {
-                fans[v as usize] += 1;
-            }
-        }
-    }
-    (0..mesh.n_vertices() as u32).filter(|&v| fans[v as usize] > 1).collect()
+/// vertex where separate sheets touch), in increasing order; see [`crate::fan`].
+pub fn non_manifold_vertices(mesh: &TriMesh, vf: &VertexFaces) -> Vec<u32> {
+    let mut scratch = FanScratch::default();
+    (0..mesh.n_vertices() as u32)
+        .filter(|&v| scratch.classify(v, vf.faces_of(v as usize), mesh.faces()).fans > 1)
+        .collect()
 }
 
 /// Whether every edge with two faces is traversed in opposite directions by them (a
@@ -301,9 +269,9 @@ impl Topology {
         let edges = Edges::new(mesh);
         let comps = Components::new(mesh);
         let loops = boundary_loops(mesh, &edges);
-        let nm_vertices = non_manifold_vertices(mesh, &edges);
-        let oriented = oriented_consistently(mesh, &edges, &comps);
         let vf = VertexFaces::new(mesh);
+        let nm_vertices = non_manifold_vertices(mesh, &vf);
+        let oriented = oriented_consistently(mesh, &edges, &comps);
 
         let mut per: Vec<ComponentTopology> = (0..comps.count)
             .map(|_| ComponentTopology {
@@ -422,8 +390,8 @@ mod tests {
             vec![[0, 1, 2], [0, 3, 4]],
         )
         .unwrap();
-        let e = Edges::new(&m);
-        assert_eq!(non_manifold_vertices(&m, &e), vec![0]);
+        let vf = VertexFaces::new(&m);
+        assert_eq!(non_manifold_vertices(&m, &vf), vec![0]);
         let t = Topology::new(&m);
         assert_eq!(t.components.len(), 1);
         assert!(!t.components[0].manifold);
