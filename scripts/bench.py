@@ -55,10 +55,10 @@ NEEDED_MESHES = ["igea-loop-1m.ply", "igea.ply", "bumpy.obj"]
 # is four runs of the 1M scan; a stylization round converges bumpy on one thread and on two,
 # and every fifth round igea too (converging it takes a minute of CPU).
 MODES = {
-    "quick": {"decimation": 5, "stylize": 5, "upsample": 5, "io": 3, "pipeline": 4, "demo": 10},
-    "full": {"decimation": 11, "stylize": 15, "upsample": 11, "io": 11, "pipeline": 11, "demo": 21},
+    "quick": {"decimation": 5, "stylize": 5, "upsample": 5, "io": 3, "pipeline": 4, "scaling": 1, "demo": 10},
+    "full": {"decimation": 11, "stylize": 15, "upsample": 11, "io": 11, "pipeline": 11, "scaling": 3, "demo": 21},
 }
-COMPARISONS = ["decimation", "stylize", "upsample", "io", "pipeline", "demo"]
+COMPARISONS = ["decimation", "stylize", "upsample", "io", "pipeline", "scaling", "demo"]
 
 
 def ensure_venv(argv):
@@ -828,6 +828,147 @@ def pipeline(build, rounds, work, full):
     }
 
 
+def read_binary_ply(path):
+    """(V, F) of a binary little-endian PLY of double x y z and uchar-counted int triangles,
+    the layout of igea-loop-1m.ply."""
+    import numpy as np
+
+    data = Path(path).read_bytes()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode("ascii")
+    nv = int(re.search(r"element vertex (\d+)", header)[1])
+    nf = int(re.search(r"element face (\d+)", header)[1])
+    if "property double x" not in header or "list uchar int" not in header:
+        raise Failed(f"{path}: not the double / uchar-int binary PLY layout the tiling reads")
+    V = np.frombuffer(data, dtype="<f8", count=3 * nv, offset=end).reshape(nv, 3)
+    F = np.frombuffer(data, dtype=[("n", "u1"), ("i", "<i4", 3)], count=nf, offset=end + 24 * nv)
+    if not (F["n"] == 3).all():
+        raise Failed(f"{path}: not all faces are triangles")
+    return V, F["i"]
+
+
+def write_tiles(V, F, copies, path):
+    """`copies` copies of (V, F) side by side along x, a gap of a fifth of the width apart, as
+    one binary PLY: a scan `copies` times as large with the same local detail."""
+    import numpy as np
+
+    step = 1.2 * float(V[:, 0].max() - V[:, 0].min())
+    Vs = np.concatenate([V + np.array([k * step, 0.0, 0.0]) for k in range(copies)])
+    Fs = np.empty(copies * len(F), dtype=[("n", "u1"), ("i", "<i4", 3)])
+    Fs["n"] = 3
+    Fs["i"] = np.concatenate([F + k * len(V) for k in range(copies)])
+    header = (
+        f"ply\nformat binary_little_endian 1.0\nelement vertex {len(Vs)}\nproperty double x\nproperty double y\n"
+        f"property double z\nelement face {len(Fs)}\nproperty list uchar int vertex_indices\nend_header\n"
+    )
+    with open(path, "wb") as out:
+        out.write(header.encode("ascii"))
+        out.write(np.ascontiguousarray(Vs, dtype="<f8").tobytes())
+        out.write(Fs.tobytes())
+
+
+SCALING_COPIES = [1, 2, 4, 8]
+
+
+def scaling(build, rounds, work, full):
+    """The cold pipeline against the input's size (1, 2, 4 and 8 copies of the 1M scan), and
+    each stage's wall with two threads against one on the 1M scan."""
+    exe = build.get("cubist")
+    config = ROOT / "configs" / "igea-1m.toml"
+    V, F = read_binary_ply(IGEA_1M)
+    inputs = {}
+    for k in SCALING_COPIES:
+        inputs[k] = work / f"igea-x{k}.ply"
+        write_tiles(V, F, k, inputs[k])
+    by_size = {k: [] for k in SCALING_COPIES}
+    by_threads = {1: [], 2: []}
+    for r in range(rounds):
+        order = SCALING_COPIES if r % 2 == 0 else SCALING_COPIES[::-1]
+        for k in order:
+            d = work / f"run-x{k}"
+            shutil.rmtree(d, ignore_errors=True)
+            d.mkdir()
+            by_size[k].append(pipeline_run(exe, config, d, "cold", ["--set", f"input.path={inputs[k]}"]))
+            shutil.rmtree(d, ignore_errors=True)
+        for t in (1, 2) if r % 2 == 0 else (2, 1):
+            d = work / f"run-t{t}"
+            shutil.rmtree(d, ignore_errors=True)
+            d.mkdir()
+            env = dict(os.environ, RAYON_NUM_THREADS=str(t))
+            report = d / "cold.json"
+            cmd = [exe, "run", config, "--set", f"cache.dir={d / 'cache'}", "--set", f"output.path={d / 'out.ply'}",
+                   "--set", "cache.enabled=false", "--report", report]
+            got = timed(cmd, env=env)
+            got["stages"] = {s["stage"]: s.get("wall_s") for s in json.loads(report.read_text()).get("stages", [])}
+            by_threads[t].append(got)
+            shutil.rmtree(d, ignore_errors=True)
+    faces = {k: k * len(F) for k in SCALING_COPIES}
+    mib = lambda x: f"{x / 2**20:.0f}"  # noqa: E731
+    rows, fit_x, fit_y = [], [], []
+    for k in SCALING_COPIES:
+        wall = stats([x["wall_s"] for x in by_size[k]])
+        cpu = stats([x["cpu_s"] for x in by_size[k]])
+        peak = stats([x["report_peak_rss_bytes"] or x["max_rss_bytes"] for x in by_size[k]])
+        fit_x += [faces[k] / 1e6] * len(wall["samples"])
+        fit_y += wall["samples"]
+        rows.append([f"{faces[k] / 1e6:.2f}M ({k} x)", fmt_s(wall["median"]), fmt_s(cpu["median"]), mib(peak["median"]),
+                     f"{peak['median'] / faces[k]:.0f}", str(len(wall["samples"]))])
+    # Least squares wall = a + b * (millions of faces).
+    n = len(fit_x)
+    mx, my = sum(fit_x) / n, sum(fit_y) / n
+    sxx = sum((x - mx) ** 2 for x in fit_x)
+    b = sum((x - mx) * (y - my) for x, y in zip(fit_x, fit_y)) / sxx if sxx else 0.0
+    a = my - b * mx
+    stage_names = list(by_threads[1][0]["stages"])
+    thread_rows = []
+    for name in stage_names:
+        one = [x["stages"][name] for x in by_threads[1] if x["stages"].get(name)]
+        two = [x["stages"][name] for x in by_threads[2] if x["stages"].get(name)]
+        if one and two:
+            m1, m2 = statistics.median(one), statistics.median(two)
+            thread_rows.append([name, fmt_s(m1), fmt_s(m2), f"{m1 / m2:.2f}x"])
+    w1 = statistics.median([x["wall_s"] for x in by_threads[1]])
+    w2 = statistics.median([x["wall_s"] for x in by_threads[2]])
+    thread_rows.append(["whole run (process wall)", fmt_s(w1), fmt_s(w2), f"{w1 / w2:.2f}x"])
+    largest = SCALING_COPIES[-1]
+    big = by_size[largest]
+    big_wall = statistics.median([x["wall_s"] for x in big])
+    big_peak = statistics.median([x["report_peak_rss_bytes"] or x["max_rss_bytes"] for x in big])
+    one_wall = statistics.median([x["wall_s"] for x in by_size[1]])
+    cmd = f"`{bench_cmd('scaling')}`"
+    return {
+        "lead": "The cold `cubist run configs/igea-1m.toml` (decimated to 20,000 faces) on 1, 2, 4 and 8 copies of the "
+        "1M scan side by side in one binary PLY (the copies a fifth of their width apart: the same detail, a larger "
+        "scan), each run a fresh process under `/usr/bin/time -v` with an empty cache, sizes alternated in order "
+        "round by round; the cost per million faces is the least-squares line through every sample. Then the 1M "
+        "scan with the cache off on one thread and on two (`RAYON_NUM_THREADS`), alternated: each stage's wall "
+        "from the report, so a stage that does not scale shows on its own.",
+        "tables": [
+            ("Cold run against the input's size (medians)", ["input faces", "wall", "CPU", "peak RSS, MiB",
+                                                              "peak bytes per face", "n"], rows),
+            ("Fitted cost", ["", "value"], [["wall = a + b x (millions of faces)", f"a = {a:.2f} s, b = {b:.2f} s"]]),
+            ("Each stage on one thread and on two, 1M scan, cache off (medians)",
+             ["stage", "one thread", "two threads", "speed-up"], thread_rows),
+        ],
+        "headline": [
+            [
+                f"`cubist run`, cold, {faces[largest] / 1e6:.1f}M faces ({largest} copies of the 1M scan), wall / peak RSS",
+                f"{fmt_s(big_wall)} / {mib(big_peak)} MiB ({big_peak / faces[largest]:.0f} bytes per face)",
+                f"the 1M scan, same run: {fmt_s(one_wall)}; fitted {a:.2f} s + {b:.2f} s per million faces",
+                f"{big_wall / one_wall:.1f}x the time for {largest}x the faces",
+                cmd,
+            ],
+        ],
+        "commands": [
+            "inputs: `igea-loop-1m.ply` tiled 1, 2, 4 and 8 times along x (`write_tiles` in scripts/bench.py)",
+            "each: `target/release/cubist run configs/igea-1m.toml --set input.path=TILES --set cache.dir=TMP/cache "
+            "--set output.path=TMP/out.ply --report TMP/cold.json` into an empty TMP",
+            "threads: `RAYON_NUM_THREADS=1` and `=2` with `--set cache.enabled=false`",
+        ],
+        "raw": {"faces": faces, "by_size": by_size, "by_threads": by_threads, "fit": {"a_s": a, "b_s_per_mface": b}},
+    }
+
+
 def demo(build, rounds, work, full):
     exe = build.get("cubist")
     config = ROOT / "configs" / "demo.toml"
@@ -874,6 +1015,7 @@ NEEDS = {
     "upsample": ["upsample_bench"],
     "io": ["io_bench"],
     "pipeline": ["cubist"],
+    "scaling": ["cubist"],
     "demo": ["cubist"],
 }
 TITLES = {
@@ -882,6 +1024,7 @@ TITLES = {
     "upsample": "Upsampling",
     "io": "Reading and writing PLY",
     "pipeline": "The pipeline on the 1M scan: cold, cached, rerun",
+    "scaling": "The pipeline against the input's size, and on two threads",
     "demo": "The demo job",
 }
 
