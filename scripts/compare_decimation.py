@@ -13,7 +13,10 @@ For each case (mesh, target) this runs
 * pymeshlab's `meshing_decimation_quadric_edge_collapse` with every option passed explicitly
   (pymeshlab keeps options from an earlier call in the same process), at its defaults;
 
-and prints one table: decimation time (wall and CPU), faces reached, Hausdorff distance both
+and prints one table (cubist runs as a binary, not the Python module, because the call is timed
+inside its process, so no file round-trip is in what is timed either way, and the comparison
+then needs no wheel build; `scripts/bench_python.py` times the module's call on the same
+arrays against the binary's): decimation time (wall and CPU), faces reached, Hausdorff distance both
 ways (mean and max, percent of the input's bounding-box diagonal, measured with pymeshlab's
 `get_hausdorff_distance`), non-manifold edges and vertices, boundary edges and
 self-intersecting faces. Every method gets the same input: the mesh with unreferenced vertices
