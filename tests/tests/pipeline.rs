@@ -160,6 +160,43 @@ fn refine_is_its_own_cached_stage() {
 }
 
 #[test]
+fn ctrl_c_stops_at_the_next_iteration_and_caches_nothing_of_that_stage() {
+    use std::io::{BufRead, BufReader};
+    let job = Job::new();
+    job.run_ok(&["--until", "upsample"]);
+    // A refinement far longer than the test: it only ends by the interrupt.
+    let mut child = cubist()
+        .arg("run")
+        .arg(job.config())
+        .args(["--set", "refine.iterations=100000", "--set", "refine.tolerance=1e-12"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let mut seen = Vec::new();
+    // The stage lines (stderr is not a terminal): the upsample stage's comes before the refine.
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        let upsampled = line.trim_start().starts_with("upsample");
+        seen.push(line);
+        if upsampled {
+            break;
+        }
+    }
+    let pid = child.id().to_string();
+    assert!(std::process::Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    seen.extend(lines.map(|l| l.unwrap()));
+    let status = child.wait().unwrap();
+    let text = seen.join("\n");
+    assert_eq!(status.code(), Some(130), "{text}");
+    assert!(text.contains("interrupted during the refine stage"), "{text}");
+    assert!(!job.path("out/scan-cubic.ply").exists());
+    let refine = job.path(".cubist-cache").join("refine");
+    let entries = fs::read_dir(&refine).map(|d| d.count()).unwrap_or(0);
+    assert_eq!(entries, 0, "{}", refine.display());
+}
+
+#[test]
 fn from_and_until() {
     let job = Job::new();
     let (out, _) = job.run(&["--from", "stylize"]);

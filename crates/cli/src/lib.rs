@@ -8,6 +8,7 @@
 //! `tests/` crate can build a binary from [`main`] and drive it as a real process.
 
 mod commands;
+mod interrupt;
 mod progress;
 
 use clap::{Parser, Subcommand};
@@ -15,7 +16,8 @@ use clap::{Parser, Subcommand};
 /// Exit statuses, in every command's `--help`.
 const EXIT_CODES: &str = "Exit status: 0 success, 1 failure (bad input, a refused path, a suspect result with \
 --strict; the message names the file and the line or element), 2 usage error (unknown flag, missing \
-or malformed argument).";
+or malformed argument), 130 interrupted by Ctrl-C (`run`: at the next stage or iteration, nothing of that stage cached or \
+written).";
 
 /// Turn 3D scans into cubic sculptures while keeping their detail.
 #[derive(Debug, Parser)]
@@ -78,7 +80,12 @@ pub fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", error_text(&e));
-            std::process::ExitCode::FAILURE
+            match e.downcast_ref::<cubist_pipeline::Error>() {
+                Some(cubist_pipeline::Error::Interrupted { .. }) => {
+                    std::process::ExitCode::from(interrupt::STATUS)
+                }
+                _ => std::process::ExitCode::FAILURE,
+            }
         }
     }
 }

@@ -104,6 +104,10 @@ impl Observer for Bars<'_> {
         self.print(&format!("warning: {message}"));
     }
 
+    fn interrupted(&mut self) -> bool {
+        crate::interrupt::requested()
+    }
+
     fn note(&mut self, message: &str) {
         if !self.ctx.quiet {
             self.print(&format!("note: {message}"));
@@ -181,6 +185,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     config.spec.checks.strict |= args.strict;
     let options = RunOptions { from: args.from, until: args.until, force: args.force };
     let mut bars = Bars::new(ctx, args.verbose, true);
+    crate::interrupt::install();
     let report =
         cubist_pipeline::with_threads(args.threads, || cubist_pipeline::run(&config, &options, &mut bars))??;
     if let Some(path) = config.report_path() {
