@@ -1,24 +1,25 @@
 //! One collapse: the guards, the collapse itself with its history record, and the
 //! re-queueing of the edges around the kept vertex.
 
+use cubist_mesh::RemovedFace;
 use cubist_mesh::math::{add, scale};
-use cubist_mesh::{Collapse, History, RemovedFace};
 
 use crate::Rejections;
 use crate::branch_free::{Compact, corner_of, holds};
 use crate::guards::{self, Guard};
 use crate::plan::{Placement, Plan};
 use crate::queue::Candidate;
+use crate::record::{Recorder, Step};
 use crate::setup::State;
 
-impl State {
+impl State<'_> {
     /// Collapses candidate `c` if every guard passes, and then hands the new candidates of the
     /// edges around the kept vertex to `push`; returns the number of faces deleted (0 when
     /// refused, the guard counted in `rejected`).
     pub(crate) fn try_collapse(
         &mut self,
         c: Candidate,
-        history: &mut History,
+        history: &mut Recorder,
         rejected: &mut Rejections,
         push: impl FnMut(Candidate),
     ) -> usize {
@@ -86,7 +87,7 @@ impl State {
 
     /// Collapses `removed` into `kept` at the plan's position, records it, and returns the
     /// number of faces deleted.
-    pub(crate) fn collapse(&mut self, kept: u32, removed: u32, plan: &Plan, history: &mut History) -> usize {
+    pub(crate) fn collapse(&mut self, kept: u32, removed: u32, plan: &Plan, history: &mut Recorder) -> usize {
         let (ki, ri) = (kept as usize, removed as usize);
         self.fan.clear();
         self.fan.extend_from_slice(self.adj.faces_of(ri));
@@ -119,23 +120,16 @@ impl State {
         self.adj.merge(ki, ri, &self.gone);
 
         let (a, b) = if kept < removed { (ki, ri) } else { (ri, ki) };
+        let at = |v: usize| self.output_position(v, &history.steps);
         let new_out = match plan.placement {
-            Placement::A => self.out[a],
-            Placement::B => self.out[b],
-            Placement::Mid => scale(add(self.out[a], self.out[b]), 0.5),
+            Placement::A => at(a),
+            Placement::B => at(b),
+            Placement::Mid => scale(add(at(a), at(b)), 0.5),
             Placement::Optimal(p) => self.frame.to_input(p),
         };
         let error = if plan.quadric.weight > 0.0 { plan.cost / plan.quadric.weight } else { 0.0 };
-        let record = Collapse {
-            kept,
-            removed,
-            kept_before: self.out[ki],
-            removed_position: self.out[ri],
-            kept_after: new_out,
-            error,
-        };
-        history.push(record, &self.removed_faces, &self.renamed);
-        self.out[ki] = new_out;
+        self.verts[ki].last = history.len() as u32;
+        history.push(Step { kept, removed, kept_after: new_out, error }, &self.removed_faces, &self.renamed);
         self.verts[ki].pos = plan.position;
         self.verts[ki].q = plan.quadric;
         self.verts[ki].boundary |= self.verts[ri].boundary;

@@ -24,8 +24,10 @@ use cubist_mesh::{History, TriMesh};
 
 use crate::guards::FaceCheck;
 use crate::latency::Lookahead;
+use crate::record::Recorder;
 use crate::rounds::Local;
 use crate::setup::{State, to_grid};
+use crate::vertex::Vertex;
 use crate::{Error, Params, Rejections, Report, StopReason};
 
 /// A pass re-queues every edge refused in the previous one; passes stop when one makes no
@@ -84,10 +86,7 @@ pub(crate) fn decimate_with(
     let planned = n_faces.saturating_sub(target).div_ceil(2);
     let mut state = State::new(mesh, params);
     let locked_vertices = state.verts.iter().filter(|v| v.locked).count();
-    let mut history = History::new(mesh.n_vertices(), n_faces);
-    // Each collapse of an interior edge deletes two faces and renames the corners of the
-    // removed vertex's other faces, four at the average valence of six.
-    history.reserve(planned, 2 * planned, 4 * planned);
+    let mut history = Recorder::new(mesh.n_vertices(), n_faces, planned);
     let mut rejected = Rejections::default();
     let mut faces_alive = n_faces;
     let mut passes = 0;
@@ -120,7 +119,10 @@ pub(crate) fn decimate_with(
     };
     progress(history.len(), planned);
     let polished_vertices = if params.polish { state.polish(mesh, params, &mut history) } else { 0 };
-    let coarse = state.coarse_mesh();
+    let coarse = state.coarse_mesh(&history.steps);
+    // The records are completed once the state's memory is free for them.
+    drop(state);
+    let history = history.finish(mesh.positions());
     let report = Report {
         input_faces: n_faces,
         target_faces: target,
@@ -139,29 +141,24 @@ pub(crate) fn decimate_with(
     Ok(Decimated { coarse, history, report })
 }
 
-impl State {
+impl State<'_> {
     /// Fits the surviving vertices to the input surface (see the `polish` module) and writes
     /// the new positions into their last collapse records; returns how many moved.
-    pub(crate) fn polish(&mut self, mesh: &TriMesh, params: &Params, history: &mut History) -> usize {
-        if history.is_empty() {
+    pub(crate) fn polish(&mut self, mesh: &TriMesh, params: &Params, history: &mut Recorder) -> usize {
+        if history.steps.is_empty() {
             return 0;
         }
         let n = self.verts.len();
         let frame = self.frame;
         let to_frame = move |p: Vec3| frame.to_frame(p);
-        // Backwards through the history: the first record keeping a vertex is its last, and
-        // a removed vertex goes where its keeper goes in the end.
+        // Backwards through the history: a removed vertex goes where its keeper goes in the end.
         let mut coarse_of: Vec<u32> = (0..n as u32).collect();
-        let mut last = vec![u32::MAX; n];
-        for (i, c) in history.collapses().iter().enumerate().rev() {
+        for c in history.steps.iter().rev() {
             coarse_of[c.removed as usize] = coarse_of[c.kept as usize];
-            if last[c.kept as usize] == u32::MAX {
-                last[c.kept as usize] = i as u32;
-            }
         }
         let (adj, verts) = (&self.adj, &self.verts);
         let faces_of = |v: usize| adj.faces_of(v);
-        let movable = |v: usize| last[v] != u32::MAX && !verts[v].locked && !verts[v].pinned;
+        let movable = |v: usize| verts[v].last != Vertex::NEVER_KEPT && !verts[v].locked && !verts[v].pinned;
         let position = |v: usize| verts[v].pos;
         let input = crate::polish::Input {
             full: mesh.positions(),
@@ -183,8 +180,7 @@ impl State {
             let (v, pos) = (v as usize, p.map(to_grid));
             let out = self.frame.to_input(pos);
             self.verts[v].pos = pos;
-            self.out[v] = out;
-            history.set_kept_after(last[v] as usize, out);
+            history.steps[self.verts[v].last as usize].kept_after = out;
         }
         moved.len()
     }

@@ -49,7 +49,7 @@ impl Lookahead {
     }
 }
 
-impl State {
+impl State<'_> {
     /// Prefetches the surroundings of the candidates that the queue will probably hand out
     /// next, one level of their chain of dependent loads per collapse (see [`Lookahead`]),
     /// so that it arrives while this collapse is made. Nothing on a mesh below
@@ -107,8 +107,7 @@ impl State {
     /// their cache misses overlap instead of being paid one at a time by the guards, the
     /// collapse and the re-queueing: both cache lines of every vertex record around the edge
     /// (marks and positions in one, most of the quadric in the other), their version stamps
-    /// (for the new candidates), the face lists of the corners of the faces on the edge and
-    /// the endpoints' positions in the input's units.
+    /// (for the new candidates) and the face lists of the corners of the faces on the edge.
     ///
     /// The loads go level by level (the faces of both fans, then per face one corner and one
     /// list), with no branch on loaded data: a loop over all three corners of each face with a
@@ -121,7 +120,7 @@ impl State {
         /// Longer fans are touched in part (this is only a warm-up).
         const MAX: usize = 16;
         let (ai, bi) = (a as usize, b as usize);
-        let mut touch = self.out[ai][0] + self.out[bi][0];
+        let mut touch = 0.0;
         let mut stamps = 0u32;
         let (fa, fb) = (self.adj.faces_of(ai), self.adj.faces_of(bi));
         let (fa, fb) = (&fa[..fa.len().min(MAX)], &fb[..fb.len().min(MAX)]);

@@ -17,7 +17,8 @@
 //!   vertex quadrics ([`quadric`]: the 4x4 error quadric and the optimal placement).
 //! * `plan`: a candidate's placement and cost, the one entry point `State::plan`.
 //! * `collapse`: the guards (`guards`: link condition, boundary bridges, tetrahedra, normal
-//!   turn, face quality), the collapse with its history record, the re-queueing.
+//!   turn, face quality), the collapse with its history record (`record`: the records as
+//!   the loop keeps them, completed at the end), the re-queueing.
 //! * `queue`: the lazy-invalidation radix heap; `adjacency`: per-vertex face lists in one
 //!   pool; `vertex`: the compact vertex record.
 //! * `rounds`: the local rounds over the Morton-ordered cells of `cells`, which decimate a
@@ -62,6 +63,7 @@ mod plan;
 mod polish;
 pub mod quadric;
 mod queue;
+mod record;
 mod report;
 mod rounds;
 mod setup;

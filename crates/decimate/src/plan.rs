@@ -30,7 +30,7 @@ pub(crate) struct Plan {
     pub(crate) quadric: Quadric,
 }
 
-impl State {
+impl State<'_> {
     /// Placement and cost of collapsing `(a, b)`, `a < b` [GH97, section 4]: the quadric's
     /// minimiser when it is well conditioned, else the best of the endpoints and the midpoint;
     /// a pinned endpoint's position when one is pinned; `None` when both are.

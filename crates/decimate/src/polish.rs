@@ -89,23 +89,19 @@ pub struct Input<'a> {
 /// frame, full numbering): `(vertex, position)` for each vertex that moved, in increasing
 /// order.
 pub fn polish(input: &Input) -> Vec<(u32, Vec3)> {
-    // Work on the surviving vertices only, numbered compactly in increasing full index.
-    let mut local = vec![u32::MAX; input.coarse_of.len()];
-    let mut vertices = Vec::new();
-    for (v, l) in local.iter_mut().enumerate() {
-        if input.vertex_alive[v] {
-            *l = vertices.len() as u32;
-            vertices.push(v as u32);
-        }
-    }
+    // Work on the surviving vertices only, numbered compactly in increasing full index. A
+    // survivor's number is found by a search of that list rather than read from an array
+    // over the full mesh: 2 MB less at the decimation's peak for a million faces.
+    let vertices: Vec<u32> =
+        (0..input.vertex_alive.len() as u32).filter(|&v| input.vertex_alive[v as usize]).collect();
+    let local = |v: u32| vertices.binary_search(&v).map_or(u32::MAX, |l| l as u32);
     // The alive faces, in increasing full index, from the survivors' fans (a few thousand,
     // against a scan of every input face).
     let mut alive: Vec<u32> =
         vertices.iter().flat_map(|&v| (input.faces_of)(v as usize).iter().copied()).collect();
     alive.sort_unstable();
     alive.dedup();
-    let faces: Vec<[u32; 3]> =
-        alive.iter().map(|&fi| input.faces[fi as usize].map(|c| local[c as usize])).collect();
+    let faces: Vec<[u32; 3]> = alive.iter().map(|&fi| input.faces[fi as usize].map(local)).collect();
     let face_slot = |fi: u32| alive.binary_search(&fi).map_or(u32::MAX, |s| s as u32);
     let movable: Vec<bool> = vertices.iter().map(|&v| (input.movable)(v as usize)).collect();
     let start: Vec<Vec3> = vertices.iter().map(|&v| (input.position)(v as usize)).collect();
@@ -131,15 +127,15 @@ pub fn polish(input: &Input) -> Vec<(u32, Vec3)> {
     };
     let corner =
         |v: u32| framed.get(v as usize).copied().unwrap_or_else(|| (input.to_frame)(input.full[v as usize]));
-    // Sized up front: collected from the filter, the list grew by doubling, copying itself.
-    let mut samples: Vec<Sample> = Vec::with_capacity(n_samples);
-    samples.extend(input.full_faces.iter().step_by(stride).filter_map(|f| {
+    // Streamed into the system as they are made, never stored: 6 MB at the decimation's
+    // peak for a million faces.
+    let samples = input.full_faces.iter().step_by(stride).filter_map(|f| {
         let [a, b, c] = f.map(corner);
         let w = 0.5 * norm(cross(sub(b, a), sub(c, a)));
-        let l = local[input.coarse_of[f[0] as usize] as usize];
+        let l = local(input.coarse_of[f[0] as usize]);
         (w > 0.0 && l != u32::MAX).then(|| Sample { p: scale(add(add(a, b), c), 1.0 / 3.0), w, vertex: l })
-    }));
-    let system = System::assemble(&samples, (&around_start, &around), &faces, &start);
+    });
+    let system = System::assemble(samples, (&around_start, &around), &faces, &start);
     let mut delta = system.solve(&movable, &start);
     // Refuse moves that turn or squash a face; repeat until no face complains.
     loop {
@@ -196,7 +192,12 @@ struct System {
 impl System {
     /// `around`: the faces around each coarse vertex (`around.1[around.0[l]..around.0[l + 1]]`
     /// for vertex `l`), each sample's candidates.
-    fn assemble(samples: &[Sample], around: (&[u32], &[u32]), faces: &[[u32; 3]], x: &[Vec3]) -> Self {
+    fn assemble(
+        samples: impl Iterator<Item = Sample>,
+        around: (&[u32], &[u32]),
+        faces: &[[u32; 3]],
+        x: &[Vec3],
+    ) -> Self {
         let mut rows: Vec<Row> = faces
             .iter()
             .map(|f| {
@@ -207,7 +208,7 @@ impl System {
             })
             .collect();
         let (around_start, around) = around;
-        for &Sample { p, w, vertex } in samples {
+        for Sample { p, w, vertex } in samples {
             // The first face with the least distance, in the fan's order.
             let fan =
                 &around[around_start[vertex as usize] as usize..around_start[vertex as usize + 1] as usize];

@@ -18,12 +18,11 @@
 //! keeps the queue's storage in cache. The cells, thresholds and order depend only on the
 //! positions and the numbering, so the result is deterministic.
 
-use cubist_mesh::History;
-
 use crate::Rejections;
 use crate::cells::Cells;
 use crate::decimate::PROGRESS_EVERY;
 use crate::queue::{Candidate, Queue};
+use crate::record::Recorder;
 use crate::setup::State;
 
 /// The local rounds run while the mesh has more than this many times the target's faces;
@@ -58,7 +57,7 @@ impl Local {
     pub(crate) const NEVER: Self = Self { min_vertices: usize::MAX, cell_vertices: 4096 };
 }
 
-impl State {
+impl State<'_> {
     /// The local rounds (see the module doc): while the mesh has more than [`LOCAL_UNTIL`]
     /// times the target's faces, each round takes a cost threshold (a quantile of a sample of
     /// the current candidates' costs) and decimates the cells one after the other, each
@@ -70,7 +69,7 @@ impl State {
         local: Local,
         target: usize,
         faces_alive: &mut usize,
-        history: &mut History,
+        history: &mut Recorder,
         rejected: &mut Rejections,
         progress: &mut dyn FnMut(usize),
     ) -> (usize, Option<Queue>) {
@@ -156,7 +155,7 @@ mod tests {
     use crate::StopReason;
     use crate::decimate::decimate_with;
     use cubist_mesh::math::{Vec3, scale};
-    use cubist_mesh::{TriMesh, shapes};
+    use cubist_mesh::{History, TriMesh, shapes};
 
     /// Mean distance from `full`'s vertices to the nearest face of `coarse` (brute force).
     fn mean_distance(full: &TriMesh, coarse: &TriMesh) -> f64 {

@@ -13,6 +13,7 @@ use crate::guards::{FaceCheck, Marks};
 use crate::latency::PREFETCH_FROM;
 use crate::quadric::Quadric;
 use crate::queue::{Candidate, Queue};
+use crate::record::Step;
 use crate::vertex::Vertex;
 
 /// Grid of the normalised frame, in bounding-box diagonals (see the module doc). `2^-40` is
@@ -21,11 +22,11 @@ use crate::vertex::Vertex;
 pub(crate) const FRAME_GRID: f64 = 1.0 / (1u64 << 40) as f64;
 
 /// The mesh being decimated, in full numbering, and everything the loop needs.
-pub(crate) struct State {
+pub(crate) struct State<'m> {
     /// Per-vertex working data, one cache-line pair per vertex.
     pub(crate) verts: Vec<Vertex>,
-    /// Positions in the input's units.
-    pub(crate) out: Vec<Vec3>,
+    /// The input's positions (input units), where the vertices no collapse kept still are.
+    pub(crate) input: &'m [Vec3],
     pub(crate) faces: Vec<[u32; 3]>,
     pub(crate) face_alive: Vec<bool>,
     pub(crate) vertex_alive: Vec<bool>,
@@ -83,9 +84,9 @@ impl Frame {
     }
 }
 
-impl State {
+impl<'m> State<'m> {
     /// The decimator's state before the first collapse: frame, locks, fans, quadrics.
-    pub(crate) fn new(mesh: &TriMesh, params: &Params) -> Self {
+    pub(crate) fn new(mesh: &'m TriMesh, params: &Params) -> Self {
         let n = mesh.n_vertices();
         let faces = mesh.faces().to_vec();
         let frame = Frame::of(mesh);
@@ -106,7 +107,7 @@ impl State {
         fill_boundary_quadrics(&mut verts, &adj, &faces, params.boundary_weight);
         let turn = params.max_normal_turn_deg.to_radians().cos();
         Self {
-            out: positions.to_vec(),
+            input: positions,
             verts,
             face_alive: vec![true; faces.len()],
             faces,
@@ -148,11 +149,22 @@ impl State {
         Queue::from_blocks(&blocks)
     }
 
-    /// The surviving vertices and faces in increasing full index.
-    pub(crate) fn coarse_mesh(&self) -> TriMesh {
+    /// The surviving vertices and faces in increasing full index; `steps` are the collapses
+    /// made.
+    pub(crate) fn coarse_mesh(&self, steps: &[Step]) -> TriMesh {
         // Surviving faces only name surviving vertices, and every position is finite (input
         // positions, midpoints of them, or checked minimisers mapped back).
-        cubist_mesh::history::compact_level(&self.out, &self.vertex_alive, &self.faces, &self.face_alive)
+        let positions: Vec<Vec3> = (0..self.verts.len()).map(|v| self.output_position(v, steps)).collect();
+        cubist_mesh::history::compact_level(&positions, &self.vertex_alive, &self.faces, &self.face_alive)
+    }
+
+    /// `v`'s position in the input's units, given the collapses made.
+    #[inline]
+    pub(crate) fn output_position(&self, v: usize, steps: &[Step]) -> Vec3 {
+        match self.verts[v].last {
+            Vertex::NEVER_KEPT => self.input[v],
+            i => steps[i as usize].kept_after,
+        }
     }
 }
 
@@ -180,6 +192,7 @@ fn classify_vertices(
                 locked: locked[v] || !manifold,
                 boundary,
                 pinned: lock_boundary && boundary,
+                last: Vertex::NEVER_KEPT,
                 ..Vertex::default()
             }
         })

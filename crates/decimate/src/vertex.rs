@@ -23,6 +23,15 @@ pub struct Vertex {
     pub pinned: bool,
     /// On a boundary edge.
     pub boundary: bool,
+    /// The step that last kept this vertex (its position in the input's units is that step's
+    /// `kept_after`), or [`Vertex::NEVER_KEPT`] (the input's position): in the record's spare
+    /// bytes, instead of an array of positions in the input's units (24 bytes per vertex).
+    pub last: u32,
+}
+
+impl Vertex {
+    /// [`Vertex::last`] of a vertex no collapse has kept.
+    pub const NEVER_KEPT: u32 = u32::MAX;
 }
 
 // Two cache lines, as the doc says.

@@ -16,12 +16,16 @@ use std::path::Path;
 /// against the face count, `/usr/bin/time -v` over meshes of 6k to 1M faces).
 pub const BASE_PEAK_BYTES: u64 = 40 << 20;
 
-/// Peak resident bytes per input face of a `cubist run` with the pipeline's defaults (the slope
-/// of the same fit, raised so that no measured mesh lies above the line; the true process
-/// peak was 46 MiB at 20k faces and 300 MiB at 1.07M): the cleaned and upsampled meshes, the
-/// decimator's working set and the collapse history scale with the input. A full-resolution
+/// Peak resident bytes per input face of a `cubist run` with the pipeline's defaults: the
+/// cleaned and upsampled meshes, the decimator's working set, the collapse history and the
+/// upsampler's working set scale with the input (`docs/decimation.md` and
+/// `docs/upsampling.md` count them). Measured on igea-loop-1m (1,074,744 faces,
+/// `configs/igea-1m.toml`, cache off, `/usr/bin/time -v`): 277 MiB, 232 bytes per face above
+/// [`BASE_PEAK_BYTES`], set by the upsample stage because the allocator keeps the
+/// decimator's freed pages resident for a while; raised by a tenth because that retention
+/// moves the same run's peak by up to 28 MiB from one run to the next. A full-resolution
 /// refinement (`[refine] iterations`) needs more.
-pub const PEAK_BYTES_PER_FACE: u64 = 280;
+pub const PEAK_BYTES_PER_FACE: u64 = 256;
 
 /// How much of the machine's memory a batch uses when given no budget: half, leaving the
 /// rest to the page cache and to whatever else runs.

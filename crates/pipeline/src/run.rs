@@ -338,6 +338,28 @@ impl Exec<'_> {
         self.finish(stage, artifact, counts, status, m)
     }
 
+    /// Frees the outputs that no stage after `done` in this run reads, so that each stage
+    /// runs beside only what is still to be read: the input mesh once cleaned, and without
+    /// the cache, a refinement or a preview, the cleaned mesh once decimated (24 bytes per
+    /// face through the upsampling, `docs/upsampling.md`). The stage just finished is kept
+    /// (the run's last is what its caller reads).
+    fn release_unread(&mut self, done: Stage) {
+        let last = self.options.until.unwrap_or(Stage::Write);
+        let spec = &self.config.spec;
+        let reads = |s: Stage, held: Stage| {
+            spec.deps(s).contains(&held)
+                || (self.cache_enabled && s.is_cached() && s.decode_deps().contains(&held))
+                || (s == Stage::Write && held == Stage::Clean && spec.report.preview.is_some())
+        };
+        for held in Stage::ALL.into_iter().filter(|&h| h != done) {
+            let read_later =
+                Stage::ALL.into_iter().any(|s| s > done && s <= last && spec.runs(s) && reads(s, held));
+            if !read_later {
+                self.memo[held.index()] = None;
+            }
+        }
+    }
+
     fn not_cached(&self, stage: Stage, what: String) -> Error {
         Error::NotCached {
             from: self.options.from.unwrap_or(stage),
@@ -461,10 +483,7 @@ impl Exec<'_> {
         }
         self.reports[stage.index()] = Some(report);
         self.memo[stage.index()] = Some(artifact);
-        if stage == Stage::Clean {
-            // Only the clean stage reads the input mesh; free it for the stages that follow.
-            self.memo[Stage::Load.index()] = None;
-        }
+        self.release_unread(stage);
         if self.config.spec.checks.strict && !warnings.is_empty() {
             return Err(Error::Suspect { stage, warnings });
         }
