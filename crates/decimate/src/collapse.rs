@@ -129,7 +129,8 @@ impl State<'_> {
         };
         let error = if plan.quadric.weight > 0.0 { plan.cost / plan.quadric.weight } else { 0.0 };
         self.verts[ki].last = history.len() as u32;
-        history.push(Step { kept, removed, kept_after: new_out, error }, &self.removed_faces, &self.renamed);
+        let deleted = self.removed_faces.iter().map(|r| r.face);
+        history.push(Step { kept, removed, kept_after: new_out, error }, deleted, &self.renamed);
         self.verts[ki].pos = plan.position;
         self.verts[ki].q = plan.quadric;
         self.verts[ki].boundary |= self.verts[ri].boundary;

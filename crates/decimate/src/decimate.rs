@@ -86,7 +86,7 @@ pub(crate) fn decimate_with(
     let planned = n_faces.saturating_sub(target).div_ceil(2);
     let mut state = State::new(mesh, params);
     let locked_vertices = state.verts.iter().filter(|v| v.locked).count();
-    let mut history = Recorder::new(mesh.n_vertices(), n_faces, planned);
+    let mut history = Recorder::new(planned);
     let mut rejected = Rejections::default();
     let mut faces_alive = n_faces;
     let mut passes = 0;
@@ -122,7 +122,7 @@ pub(crate) fn decimate_with(
     let coarse = state.coarse_mesh(&history.steps);
     // The records are completed once the state's memory is free for them.
     drop(state);
-    let history = history.finish(mesh.positions());
+    let history = history.finish(mesh);
     let report = Report {
         input_faces: n_faces,
         target_faces: target,

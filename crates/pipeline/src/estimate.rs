@@ -20,12 +20,13 @@ pub const BASE_PEAK_BYTES: u64 = 40 << 20;
 /// cleaned and upsampled meshes, the decimator's working set, the collapse history and the
 /// upsampler's working set scale with the input (`docs/decimation.md` and
 /// `docs/upsampling.md` count them). Measured on igea-loop-1m (1,074,744 faces,
-/// `configs/igea-1m.toml`, cache off, `/usr/bin/time -v`): 277 MiB, 232 bytes per face above
-/// [`BASE_PEAK_BYTES`], set by the upsample stage because the allocator keeps the
-/// decimator's freed pages resident for a while; raised by a tenth because that retention
-/// moves the same run's peak by up to 28 MiB from one run to the next. A full-resolution
-/// refinement (`[refine] iterations`) needs more.
-pub const PEAK_BYTES_PER_FACE: u64 = 256;
+/// `configs/igea-1m.toml`, `/usr/bin/time -v`), where the upsample stage sets the peak: cold
+/// with the cache off 260-279 MiB (10 runs), cold into a fresh cache 297-306 MiB, i.e. up to
+/// 259 bytes per face above [`BASE_PEAK_BYTES`]; the spread is the allocator's, which keeps
+/// freed pages resident for a while (the live data peak at 220 MiB), so the slope is raised
+/// by a twentieth above the worst run. A full-resolution refinement (`[refine] iterations`)
+/// needs more.
+pub const PEAK_BYTES_PER_FACE: u64 = 272;
 
 /// How much of the machine's memory a batch uses when given no budget: half, leaving the
 /// rest to the page cache and to whatever else runs.

@@ -176,27 +176,11 @@ impl History {
     /// corners that held `removed` and now hold `kept`. The decimator is trusted here; a
     /// history from a file is checked by [`History::validate`].
     pub fn push(&mut self, collapse: Collapse, removed_faces: &[RemovedFace], renamed_corners: &[u32]) {
-        self.push_changes(removed_faces, renamed_corners);
-        self.push_records(std::iter::once(collapse));
-    }
-
-    /// Appends what a collapse deletes and renames (as [`History::push`] does) without its
-    /// record, which [`History::push_records`] appends later. For a producer that learns the
-    /// records' positions only at the end: the decimator keeps 40 of their 88 bytes while it
-    /// runs and replays the rest from the input afterwards (`docs/decimation.md`, working
-    /// set). Until the records catch up the history is incomplete: its length counts records.
-    pub fn push_changes(&mut self, removed_faces: &[RemovedFace], renamed_corners: &[u32]) {
+        self.collapses.push(collapse);
         self.removed_faces.extend_from_slice(removed_faces);
         self.removed_offsets.push(self.removed_faces.len() as u32);
         self.renamed_corners.extend_from_slice(renamed_corners);
         self.renamed_offsets.push(self.renamed_corners.len() as u32);
-    }
-
-    /// Appends the records of changes pushed with [`History::push_changes`], in order.
-    pub fn push_records(&mut self, records: impl ExactSizeIterator<Item = Collapse>) {
-        self.collapses.reserve(records.len());
-        self.collapses.extend(records);
-        debug_assert!(self.collapses.len() < self.removed_offsets.len(), "a record without its changes");
     }
 
     /// Moves collapse `i`'s kept vertex to `position` after the collapse: for a decimator's
