@@ -16,12 +16,17 @@ use std::path::Path;
 /// against the face count, `/usr/bin/time -v` over meshes of 6k to 1M faces).
 pub const BASE_PEAK_BYTES: u64 = 40 << 20;
 
-/// Peak resident bytes per input face of a `cubist run` with the pipeline's defaults (the slope
-/// of the same fit, raised so that no measured mesh lies above the line; the true process
-/// peak was 46 MiB at 20k faces and 300 MiB at 1.07M): the cleaned and upsampled meshes, the
-/// decimator's working set and the collapse history scale with the input. A full-resolution
-/// refinement (`[refine] iterations`) needs more.
-pub const PEAK_BYTES_PER_FACE: u64 = 280;
+/// Peak resident bytes per input face of a `cubist run` with the pipeline's defaults: the
+/// cleaned and upsampled meshes, the decimator's working set, the collapse history and the
+/// upsampler's working set scale with the input (`docs/decimation.md` and
+/// `docs/upsampling.md` count them). Measured on igea-loop-1m (1,074,744 faces,
+/// `configs/igea-1m.toml`, `/usr/bin/time -v`), where the upsample stage sets the peak: cold
+/// with the cache off 260-279 MiB (10 runs), cold into a fresh cache 297-306 MiB, i.e. up to
+/// 259 bytes per face above [`BASE_PEAK_BYTES`]; the spread is the allocator's, which keeps
+/// freed pages resident for a while (the live data peak at 220 MiB), so the slope is raised
+/// by a twentieth above the worst run. A full-resolution refinement (`[refine] iterations`)
+/// needs more.
+pub const PEAK_BYTES_PER_FACE: u64 = 272;
 
 /// How much of the machine's memory a batch uses when given no budget: half, leaving the
 /// rest to the page cache and to whatever else runs.
