@@ -8,8 +8,10 @@ mod common;
 mod scans;
 
 use std::fs;
+use std::os::unix::process::CommandExt as _;
 use std::path::Path;
-use std::process::Output;
+use std::process::{Command, Output};
+use std::time::Duration;
 
 use common::{cubist, stderr, stdout};
 use serde_json::Value;
@@ -258,60 +260,96 @@ fn a_corrupt_cache_entry_is_recomputed_not_trusted() {
     }
 }
 
+/// Waits until process `pid` has ended (gone, or a zombie nobody reaps), at most a minute.
+fn wait_gone(pid: u32) {
+    for _ in 0..6000 {
+        match fs::read_to_string(format!("/proc/{pid}/stat")) {
+            Err(_) => return,
+            Ok(stat) if stat.rsplit(')').next().is_some_and(|rest| rest.trim_start().starts_with('Z')) => {
+                return;
+            }
+            Ok(_) => std::thread::sleep(Duration::from_millis(10)),
+        }
+    }
+    panic!("process {pid} outlived SIGKILL by a minute");
+}
+
 #[test]
 fn a_batch_killed_mid_write_resumes_to_the_same_bytes() {
+    // Two folders with the same scans: one batch runs uninterrupted, the other is killed.
+    let reference = tempfile::tempdir().unwrap();
     let dir = tempfile::tempdir().unwrap();
-    // One large scan (its write takes long enough to be caught) among small ones.
-    fs::create_dir_all(dir.path().join("scans")).unwrap();
-    let big = cubist_mesh::shapes::icosphere(6);
-    cubist_io::write_mesh(&dir.path().join("scans/big.ply"), &big, &Default::default()).unwrap();
-    let mut names = scans::write_scans(dir.path(), 3, false);
-    names.push("scans/big.ply".into());
-    names.sort();
-    let config = scans::write_config(dir.path(), "[output]\nencoding = \"ascii\"\n");
-    batch_ok(&config, &[]);
-    let reference: Vec<Vec<u8>> =
-        names.iter().map(|n| fs::read(scans::output_of(dir.path(), n)).unwrap()).collect();
+    let mut names = Vec::new();
+    for d in [reference.path(), dir.path()] {
+        names = scans::write_scans(d, 3, false);
+        names.push(scans::write_big_scan(d));
+        names.sort();
+        scans::write_config(d, scans::ASCII_OUTPUT);
+    }
+    batch_ok(&reference.path().join("batch.toml"), &[]);
+    let config = dir.path().join("batch.toml");
 
-    let out_dir = dir.path().join("out");
-    let mut caught_mid_write = false;
-    for _attempt in 0..5 {
-        fs::remove_dir_all(&out_dir).unwrap();
-        let mut child = cubist().arg("batch").arg(&config).arg("--quiet").spawn().unwrap();
-        // Kill the batch the moment a temporary output appears (the write in progress), or
-        // when it has ended without one being seen.
-        loop {
-            let tmp = fs::read_dir(&out_dir)
-                .map(|rd| rd.flatten().any(|e| e.file_name().to_string_lossy().ends_with(".tmp")))
-                .unwrap_or(false);
-            if tmp {
-                caught_mid_write = true;
-                break;
-            }
-            if child.try_wait().unwrap().is_some() {
-                break;
-            }
-        }
+    // Killed with an empty cache, so it computes and stores every stage before the big scan's
+    // write. The batch runs niced in its own process group: this poller keeps the CPU, and
+    // the SIGKILL reaches the batch and its workers at once, the frozen writer included.
+    let mut child = Command::new("nice")
+        .args(["-n", "19"])
+        .arg(env!("CARGO_BIN_EXE_cubist-e2e-cli"))
+        .arg("batch")
+        .arg(&config)
+        .arg("--quiet")
+        .process_group(0)
+        .spawn()
+        .unwrap();
+    let caught = scans::freeze_mid_write(&dir.path().join("out"), Duration::from_secs(900), || {
+        child.try_wait().unwrap().is_some()
+    });
+    let Some(caught) = caught else {
         let _ = child.kill();
         child.wait().unwrap();
-        // Whatever is under a final name is a whole output.
-        std::thread::sleep(std::time::Duration::from_millis(300));
-        for (i, n) in names.iter().enumerate() {
-            if let Ok(bytes) = fs::read(scans::output_of(dir.path(), n)) {
-                assert_eq!(bytes, reference[i], "{n}: a partial file under its final name");
-            }
-        }
-        if caught_mid_write {
-            break;
-        }
-    }
-    assert!(caught_mid_write, "no attempt caught a write in progress");
+        panic!("the batch ended before its big output was being written");
+    };
+    scans::signal(&format!("-{}", child.id()), "KILL");
+    child.wait().unwrap();
+    wait_gone(caught.pid);
+
+    // Killed mid-write: the temporary is there, the final name is not, and every file under a
+    // final name is whole.
+    assert!(caught.path.exists(), "the killed write's temporary");
+    assert!(!scans::output_of(dir.path(), "scans/big.ply").exists(), "a partial output under its final name");
+    scans::assert_only_whole_files(dir.path(), reference.path());
+    // A half-written cache entry of the dead writer (the way a kill during a cache write
+    // leaves one): never read, and removed by the next run.
+    let upsample = reference.path().join(".cubist-cache/upsample");
+    let entry =
+        fs::read_dir(&upsample).unwrap().flatten().max_by_key(|e| e.metadata().unwrap().len()).unwrap();
+    let bytes = fs::read(entry.path()).unwrap();
+    let temp_name = caught.path.file_name().unwrap().to_string_lossy().into_owned();
+    let (writer, _random) = temp_name.rsplit_once('-').unwrap();
+    let planted = dir.path().join(".cubist-cache/upsample").join(format!("{writer}-halfentry.tmp"));
+    fs::write(&planted, &bytes[..bytes.len() / 2]).unwrap();
+
+    // Rerun: everything completes, the same bytes as the uninterrupted batch, nothing
+    // recovered from a damaged entry, no temporary left.
     let r = batch_ok(&config, &[]);
-    assert!(statuses(&r).iter().all(|(_, s)| s == "done" || s == "up_to_date"), "{:?}", statuses(&r));
-    for (i, n) in names.iter().enumerate() {
-        assert_eq!(fs::read(scans::output_of(dir.path(), n)).unwrap(), reference[i], "{n}");
+    for s in r["scans"].as_array().unwrap() {
+        assert!(s["status"] == "done" || s["status"] == "up_to_date", "{}", s["scan"]);
+        assert!(s["stages"].as_array().unwrap().iter().all(|st| st["cache"] != "recovered"), "{s}");
+        let warnings = s["warnings"].as_array().unwrap();
+        assert!(!warnings.iter().any(|w| w.as_str().unwrap().contains("corrupt")), "{warnings:?}");
     }
-    let left: Vec<String> =
-        scans::files_under(&out_dir).into_iter().filter(|f| f.ends_with(".tmp")).collect();
+    for n in &names {
+        let (a, b) = (scans::output_of(dir.path(), n), scans::output_of(reference.path(), n));
+        assert!(fs::read(a).unwrap() == fs::read(b).unwrap(), "{n}: differs from the uninterrupted batch");
+    }
+    scans::assert_only_whole_files(dir.path(), reference.path());
+    let entries = |d: &Path| -> Vec<String> {
+        scans::files_under(&d.join(".cubist-cache"))
+            .into_iter()
+            .filter(|f| f.ends_with(".entry") && !f.starts_with("output/"))
+            .collect()
+    };
+    assert_eq!(entries(dir.path()), entries(reference.path()), "the same cache entries");
+    let left = scans::temporaries_under(dir.path());
     assert!(left.is_empty(), "temporaries left: {left:?}");
 }

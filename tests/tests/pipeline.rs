@@ -427,8 +427,9 @@ fn study_writes_csv_json_and_svg() {
     );
     let json: Value = serde_json::from_slice(&fs::read(job.path("results/study.json")).unwrap()).unwrap();
     assert_eq!(json["summary"].as_array().unwrap().len(), 4 * 8);
-    let svg = fs::read_to_string(job.path("results/study.svg")).unwrap();
+    let svg = fs::read_to_string(job.path("results/study-decimate.target_faces.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("polyline") && svg.contains("decimate (cold)"), "{svg}");
+    assert!(job.path("results/study-stylize.lambda.svg").exists(), "one plot per swept key");
     // The base config's own cache is untouched.
     assert!(!job.path(".cubist-cache").exists());
 }

@@ -1,7 +1,7 @@
 //! `cubist batch` as a Slurm array job on a real (single-node) cluster: the emitted script
 //! submitted with `sbatch --wait`, its outputs byte-identical to a local batch, its shards'
-//! reports joined into one listing every scan once; and a task cancelled mid-run that a
-//! resubmission completes.
+//! reports joined into one listing every scan once; a task cancelled before it ran, and one
+//! cancelled in the middle of a large output's write, that a resubmission completes.
 //!
 //! Skipped with a note when `sbatch` is absent or no controller answers, unless CUBIST_SLURM=1
 //! (as `scripts/slurm_ci.sh` sets after starting the daemons): then a missing Slurm fails.
@@ -160,4 +160,90 @@ fn a_cancelled_task_is_completed_by_resubmitting() {
             "{n}"
         );
     }
+}
+
+/// A Slurm variable of a running process, read from its environment.
+fn slurm_var(pid: u32, name: &str) -> String {
+    let env = fs::read(format!("/proc/{pid}/environ")).unwrap();
+    let prefix = format!("{name}=");
+    env.split(|b| *b == 0)
+        .find_map(|kv| String::from_utf8_lossy(kv).strip_prefix(&prefix).map(str::to_owned))
+        .unwrap_or_else(|| panic!("process {pid} has no {name}"))
+}
+
+fn queue_empty(job: &str) -> bool {
+    let q = Command::new("squeue").args(["-h", "-j", job]).output().unwrap();
+    stdout(&q).trim().is_empty()
+}
+
+#[test]
+fn a_task_cancelled_mid_write_is_completed_by_resubmitting() {
+    if !slurm_up() {
+        return;
+    }
+    let (local, cluster, mut names) = twin_jobs();
+    for d in [local.path(), cluster.path()] {
+        scans::write_big_scan(d);
+        scans::write_config(d, scans::ASCII_OUTPUT);
+    }
+    names.push("scans/big.ply".to_owned());
+    names.sort();
+    let out = cubist().arg("batch").arg(local.path().join("batch.toml")).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let config = cluster.path().join("batch.toml");
+    let script = cluster.path().join("batch.sbatch");
+    let out = cubist()
+        .arg("batch")
+        .arg(&config)
+        .args(["--emit-slurm", script.to_str().unwrap(), "--array", "4"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = Command::new("sbatch").arg("--parsable").arg(&script).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let job = stdout(&out).trim().split(';').next().unwrap().to_owned();
+
+    // Freeze the big scan's writer mid-write, then cancel its task the way a user would.
+    let caught =
+        scans::freeze_mid_write(&cluster.path().join("out"), std::time::Duration::from_secs(900), || {
+            queue_empty(&job)
+        })
+        .expect("the array ended before the big output was being written");
+    let task = slurm_var(caught.pid, "SLURM_ARRAY_TASK_ID");
+    assert_eq!(slurm_var(caught.pid, "SLURM_ARRAY_JOB_ID"), job);
+    let status = Command::new("scancel").arg(format!("{job}_{task}")).status().unwrap();
+    assert!(status.success());
+    for _ in 0..3000 {
+        if queue_empty(&job) {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+    assert!(queue_empty(&job), "the job is still queued ten minutes after the cancel");
+
+    assert!(caught.path.exists(), "the cancelled write's temporary");
+    assert!(
+        !scans::output_of(cluster.path(), "scans/big.ply").exists(),
+        "a partial output under its final name"
+    );
+    scans::assert_only_whole_files(cluster.path(), local.path());
+    let (out, merged) = summarize(&config);
+    assert!(!out.status.success(), "a cancelled shard must leave the batch incomplete");
+    let big = merged["scans"].as_array().unwrap().iter().find(|s| s["scan"] == "scans/big.ply").unwrap();
+    assert_eq!(big["status"], "missing", "{big}");
+
+    // Resubmitting the cancelled task alone completes the batch with the local batch's bytes.
+    sbatch_wait(&script, &[&format!("--array={task}")]);
+    let (out, merged) = summarize(&config);
+    assert!(out.status.success(), "{}", stderr(&out));
+    // The task's scans that finished before the cancel are up to date in its second report.
+    let ok = |s: &Value| s["status"] == "done" || s["status"] == "up_to_date";
+    assert!(merged["scans"].as_array().unwrap().iter().all(ok), "{merged}");
+    for n in &names {
+        let (a, b) = (scans::output_of(local.path(), n), scans::output_of(cluster.path(), n));
+        assert!(fs::read(a).unwrap() == fs::read(b).unwrap(), "{n}: differs from the local batch");
+    }
+    scans::assert_only_whole_files(cluster.path(), local.path());
+    let left = scans::temporaries_under(cluster.path());
+    assert!(left.is_empty(), "temporaries left: {left:?}");
 }

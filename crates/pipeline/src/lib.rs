@@ -19,6 +19,8 @@
 //! * [`run()`]: the executor; [`report`]: what a run measured; `measure`: CPU time and peak
 //!   memory from `/proc`.
 //! * [`study`]: parameter sweeps with cold and warm timings, written as CSV, JSON and SVG.
+//! * [`collection`]: batch reports read back, each stage's time against input faces, with its
+//!   fitted cost per million faces.
 //! * Many scans: [`batch`] expands a config naming many inputs into one config per scan;
 //!   [`estimate`] reads face counts from headers and estimates each run's peak memory;
 //!   [`shard`] splits a batch into size-balanced parts; [`plan`] orders the scans and admits
@@ -45,6 +47,7 @@ pub mod batch;
 pub mod batch_report;
 pub mod cache;
 mod codec;
+pub mod collection;
 pub mod config;
 mod error;
 pub mod estimate;

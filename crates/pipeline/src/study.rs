@@ -22,8 +22,10 @@
 //!
 //! `repeat` cold passes then `repeat` warm passes. Results: `OUT/study.csv` (one row per stage
 //! of every run, and a `total` row per run), `OUT/study.json` (the same plus medians per
-//! combination and stage, swept values as the numbers or strings they are) and `OUT/study.svg`
-//! (median cold time of each stage, and the median warm total, against the first swept key).
+//! combination and stage, swept values as the numbers or strings they are) and, per swept key,
+//! `OUT/study-KEY.svg` (median cold time of each stage with the min-max band of its samples,
+//! and the median warm total, against the key). [`crate::collection`] plots the timings of
+//! `cubist batch --report` files against input faces instead.
 //! Meshes go to `OUT/meshes/`, unless `write_meshes = false` (runs then stop after the
 //! upsample stage).
 
@@ -201,11 +203,6 @@ fn typed<S: serde::Serializer>(values: &[String], s: S) -> Result<S::Ok, S::Erro
     values.iter().map(|v| parse_value(v)).collect::<Vec<_>>().serialize(s)
 }
 
-/// A swept value as text, as in the CSV and in `--set`.
-pub fn value_text_pub(v: &toml::Value) -> String {
-    value_text(v)
-}
-
 fn value_text(v: &toml::Value) -> String {
     match v {
         toml::Value::String(s) => format!("{s:?}"),
@@ -309,6 +306,11 @@ impl Study {
         o
     }
 
+    /// The plot of one swept key: `OUT/study-KEY.svg`.
+    pub fn plot_path(&self, key: &str) -> PathBuf {
+        self.out.join(format!("study-{key}.svg"))
+    }
+
     /// Runs the study and writes its files.
     ///
     /// # Errors
@@ -329,8 +331,8 @@ impl Study {
             .reads("base config", &self.base)
             .reads("input mesh", base.input_path())
             .writes("study table", self.out.join("study.csv"))
-            .writes("study plot", self.out.join("study.svg"))
             .writes("study report", self.out.join("study.json"));
+        let plan = self.sweeps.iter().fold(plan, |p, sw| p.writes("study plot", self.plot_path(&sw.key)));
         problems.extend(plan.conflicts().into_iter().map(|e| Problem::field("out", e.to_string())));
         for (i, combo) in combos.iter().enumerate() {
             match Config::load(&self.base, &self.overrides(i, combo, &ext, preview)) {
@@ -429,10 +431,13 @@ impl Study {
         })?;
         let csv = self.out.join("study.csv");
         write_file(&csv, csv_text(&report).as_bytes())?;
-        let svg = self.out.join("study.svg");
-        write_file(&svg, crate::plot::svg(&report).as_bytes())?;
+        report.files = vec![csv, self.out.join("study.json")];
+        for (key, figure) in figures(&report) {
+            let svg = self.plot_path(&key);
+            write_file(&svg, crate::plot::svg(&figure).as_bytes())?;
+            report.files.push(svg);
+        }
         let json = self.out.join("study.json");
-        report.files = vec![csv, json.clone(), svg];
         let text = serde_json::to_vec_pretty(&report).unwrap_or_default();
         write_file(&json, &text)?;
         Ok(report)
@@ -441,6 +446,64 @@ impl Study {
 
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     cubist_io::write_atomically(path, |w| w.write_all(bytes)).map_err(Error::Mesh)
+}
+
+/// Whether a row's stage was computed (a cold sample), not read from the cache or skipped.
+fn computed(r: &Row) -> bool {
+    r.stage == "total" || matches!(r.cache.as_str(), "miss" | "forced" | "recovered" | "-")
+}
+
+/// One figure per swept key: for each stage its median cold time against the key's values,
+/// with the range (min to max) of the samples at each value as a band, and the warm total.
+/// The samples at a value are every repeat of every combination holding it, so a stage that
+/// does not depend on the other keys shows the spread of its repeats alone.
+fn figures(report: &StudyReport) -> Vec<(String, crate::plot::Figure)> {
+    let series_of = |ki: usize, sweep: &Sweep, stage: &str, pass: &str| {
+        let mut s = crate::plot::Series::default();
+        for (i, v) in sweep.values.iter().enumerate() {
+            let text = value_text(v);
+            let x = numeric(&text).unwrap_or(i as f64);
+            let samples: Vec<f64> = report
+                .rows
+                .iter()
+                .filter(|r| r.stage == stage && r.pass == pass && r.values.get(ki) == Some(&text))
+                .filter(|r| pass == "warm" || computed(r))
+                .map(|r| r.wall_s)
+                .collect();
+            let lo = samples.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = samples.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if let Some(m) = median(samples) {
+                s.line.push((x, m));
+                s.band.push((x, lo, hi));
+            }
+        }
+        s
+    };
+    report
+        .sweeps
+        .iter()
+        .enumerate()
+        .map(|(ki, sweep)| {
+            let mut series = Vec::new();
+            for stage in Stage::ALL {
+                let s = series_of(ki, sweep, stage.name(), "cold");
+                if !s.line.is_empty() {
+                    series.push(crate::plot::Series { label: format!("{} (cold)", stage.name()), ..s });
+                }
+            }
+            let warm = series_of(ki, sweep, "total", "warm");
+            if !warm.line.is_empty() {
+                series.push(crate::plot::Series { label: "total (warm)".into(), thin: true, ..warm });
+            }
+            let figure = crate::plot::Figure {
+                title: format!("time per stage against {}", sweep.key),
+                x_label: sweep.key.clone(),
+                y_label: "wall time, s (median; band: min to max)".into(),
+                series,
+            };
+            (sweep.key.clone(), figure)
+        })
+        .collect()
 }
 
 /// The median of `xs` (`None` when empty).
@@ -463,9 +526,8 @@ fn summarise(rows: &[Row], n_combos: usize) -> Vec<Summary> {
     for r in rows {
         let Some(si) = stages.iter().position(|s| *s == r.stage) else { continue };
         let e = acc.entry((r.combination, si)).or_insert_with(|| (Vec::new(), Vec::new(), r.values.clone()));
-        let computed = matches!(r.cache.as_str(), "miss" | "forced" | "recovered" | "-");
         match r.pass {
-            "cold" if r.stage == "total" || computed => e.0.push(r.wall_s),
+            "cold" if computed(r) => e.0.push(r.wall_s),
             "warm" => e.1.push(r.wall_s),
             _ => {}
         }

@@ -1,8 +1,11 @@
 //! `cubist study STUDY.toml [--threads N] [-v]`: runs a parameter sweep and writes CSV, JSON
-//! and an SVG plot of the time per stage (see `cubist_pipeline::study` for the procedure).
+//! and an SVG plot of the time per stage per swept key (see `cubist_pipeline::study` for the
+//! procedure). `cubist study --from-batch REPORT.json... [--out DIR]` runs nothing: it plots
+//! the batch reports' stage times against input faces (`cubist_pipeline::collection`).
 
 use std::path::PathBuf;
 
+use cubist_pipeline::collection::CollectionReport;
 use cubist_pipeline::study::{Study, StudyObserver};
 use cubist_pipeline::{Observer, RunReport, Stage, StageReport};
 
@@ -13,7 +16,15 @@ use crate::progress::Context;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The study file (TOML): `base`, `repeat`, `out`, `set` and a `[sweep]` table.
-    pub study: PathBuf,
+    #[arg(required_unless_present = "from_batch")]
+    pub study: Option<PathBuf>,
+    /// Instead of a study file: `cubist batch --report` JSON files, whose computed stages are
+    /// plotted against input faces with a fitted cost per million faces.
+    #[arg(long, value_name = "REPORT", num_args = 1.., conflicts_with = "study")]
+    pub from_batch: Vec<PathBuf>,
+    /// Results folder of `--from-batch` (default `collection-results`).
+    #[arg(long, value_name = "DIR", requires = "from_batch")]
+    pub out: Option<PathBuf>,
     /// Worker threads (default: all cores, or RAYON_NUM_THREADS).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
@@ -68,7 +79,8 @@ impl StudyObserver for Runs<'_> {
 
 /// Runs `cubist study`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
-    let study = Study::load(&args.study)?;
+    let Some(path) = &args.study else { return from_batch(&args, ctx) };
+    let study = Study::load(path)?;
     let mut obs = Runs { bars: Bars::new(ctx, 0, false), ctx, verbose: args.verbose, label: String::new() };
     let report = cubist_pipeline::with_threads(args.threads, || study.run(&mut obs))??;
     if !ctx.quiet {
@@ -84,6 +96,29 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     }
     for w in &report.warnings {
         ctx.warn(w);
+    }
+    Ok(())
+}
+
+/// `--from-batch`: the collection's fits, printed, and its files.
+fn from_batch(args: &Args, ctx: &Context) -> anyhow::Result<()> {
+    let mut report = CollectionReport::from_batch_reports(&args.from_batch)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("collection-results"));
+    report.write(&out)?;
+    if !ctx.quiet {
+        eprintln!("{:<10} {:>8} {:>18} {:>12}", "stage", "samples", "s per M faces", "intercept");
+        for f in &report.fits {
+            eprintln!(
+                "{:<10} {:>8} {:>18.3} {:>12}",
+                f.stage,
+                f.samples,
+                f.per_million_faces_s,
+                seconds(f.intercept_s)
+            );
+        }
+        for f in &report.files {
+            eprintln!("wrote {}", f.display());
+        }
     }
     Ok(())
 }
