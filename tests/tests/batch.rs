@@ -260,20 +260,6 @@ fn a_corrupt_cache_entry_is_recomputed_not_trusted() {
     }
 }
 
-/// Waits until process `pid` has ended (gone, or a zombie nobody reaps), at most a minute.
-fn wait_gone(pid: u32) {
-    for _ in 0..6000 {
-        match fs::read_to_string(format!("/proc/{pid}/stat")) {
-            Err(_) => return,
-            Ok(stat) if stat.rsplit(')').next().is_some_and(|rest| rest.trim_start().starts_with('Z')) => {
-                return;
-            }
-            Ok(_) => std::thread::sleep(Duration::from_millis(10)),
-        }
-    }
-    panic!("process {pid} outlived SIGKILL by a minute");
-}
-
 #[test]
 fn a_batch_killed_mid_write_resumes_to_the_same_bytes() {
     // Two folders with the same scans: one batch runs uninterrupted, the other is killed.
@@ -311,7 +297,7 @@ fn a_batch_killed_mid_write_resumes_to_the_same_bytes() {
     };
     scans::signal(&format!("-{}", child.id()), "KILL");
     child.wait().unwrap();
-    wait_gone(caught.pid);
+    scans::wait_gone(caught.pid);
 
     // Killed mid-write: the temporary is there, the final name is not, and every file under a
     // final name is whole.

@@ -220,11 +220,13 @@ fn a_task_cancelled_mid_write_is_completed_by_resubmitting() {
         std::thread::sleep(std::time::Duration::from_millis(200));
     }
     assert!(queue_empty(&job), "the job is still queued ten minutes after the cancel");
+    scans::wait_gone(caught.pid);
 
-    assert!(caught.path.exists(), "the cancelled write's temporary");
+    // The write never finished: no output under its final name. (Its temporary may already be
+    // gone: a task that started after the cancel removes a dead writer's temporaries.)
     assert!(
         !scans::output_of(cluster.path(), "scans/big.ply").exists(),
-        "a partial output under its final name"
+        "an output under its final name although its write was cancelled"
     );
     scans::assert_only_whole_files(cluster.path(), local.path());
     let (out, merged) = summarize(&config);

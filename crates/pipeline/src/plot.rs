@@ -121,7 +121,7 @@ mod tests {
         let text = svg(&fig);
         assert!(text.contains("polygon") && text.contains("circle") && text.contains("polyline"), "{text}");
         // The legend's text starts at x >= the plot's width: outside every axis.
-        let at = text.find(">decimate<").unwrap();
+        let at = text.find("\ndecimate\n").unwrap();
         let tag = &text[text[..at].rfind("<text").unwrap()..at];
         let x: f64 = tag.split("x=\"").nth(1).unwrap().split('"').next().unwrap().parse().unwrap();
         assert!(x >= f64::from(SIZE.0 - LEGEND_WIDTH), "{tag}");

@@ -141,6 +141,20 @@ pub fn freeze_mid_write(
     None
 }
 
+/// Waits until process `pid` has ended (gone, or a zombie nobody reaps), at most a minute.
+pub fn wait_gone(pid: u32) {
+    for _ in 0..6000 {
+        match fs::read_to_string(format!("/proc/{pid}/stat")) {
+            Err(_) => return,
+            Ok(stat) if stat.rsplit(')').next().is_some_and(|rest| rest.trim_start().starts_with('Z')) => {
+                return;
+            }
+            Ok(_) => std::thread::sleep(std::time::Duration::from_millis(10)),
+        }
+    }
+    panic!("process {pid} outlived SIGKILL by a minute");
+}
+
 /// Sends `SIGNAL` to `target` (a pid, or `-PGID` for a process group) with kill(1).
 pub fn signal(target: &str, signal: &str) {
     let status = std::process::Command::new("kill").arg(format!("-{signal}")).arg("--").arg(target).status();
