@@ -78,6 +78,7 @@ fn draw(text: &mut String, fig: &Figure) -> Result<(), String> {
         .configure_mesh()
         .x_desc(&fig.x_label)
         .y_desc(&fig.y_label)
+        .x_label_formatter(&|x| tick(*x))
         .axis_desc_style(("sans-serif", 16))
         .label_style(("sans-serif", 13))
         .draw()
@@ -98,6 +99,14 @@ fn draw(text: &mut String, fig: &Figure) -> Result<(), String> {
     }
     root.present().map_err(e)?;
     Ok(())
+}
+
+/// An axis tick to six decimals, trailing zeros dropped: `5000`, not `5000.0`, and `0.6`,
+/// not the `0.6000000000000001` that stepping by 0.2 gives.
+fn tick(x: f64) -> String {
+    let text = format!("{x:.6}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    if text == "-0" { "0".to_owned() } else { text.to_owned() }
 }
 
 #[cfg(test)]
@@ -126,5 +135,9 @@ mod tests {
         let x: f64 = tag.split("x=\"").nth(1).unwrap().split('"').next().unwrap().parse().unwrap();
         assert!(x >= f64::from(SIZE.0 - LEGEND_WIDTH), "{tag}");
         assert!(svg(&Figure { series: Vec::new(), ..fig }).contains("no timings"));
+        assert_eq!(
+            [tick(5000.0), tick(0.6000000000000001), tick(-0.0), tick(2.5e-4)],
+            ["5000", "0.6", "0", "0.00025"]
+        );
     }
 }
