@@ -8,7 +8,6 @@ mod common;
 mod scans;
 
 use std::fs;
-use std::os::unix::process::CommandExt as _;
 use std::path::Path;
 use std::process::{Command, Output};
 use std::time::Duration;
@@ -260,8 +259,11 @@ fn a_corrupt_cache_entry_is_recomputed_not_trusted() {
     }
 }
 
+// Signals, process groups and /proc: Unix only.
+#[cfg(unix)]
 #[test]
 fn a_batch_killed_mid_write_resumes_to_the_same_bytes() {
+    use std::os::unix::process::CommandExt as _;
     // Two folders with the same scans: one batch runs uninterrupted, the other is killed.
     let reference = tempfile::tempdir().unwrap();
     let dir = tempfile::tempdir().unwrap();
