@@ -123,11 +123,7 @@ impl CollectionReport {
     pub fn csv(&self) -> String {
         let mut out = String::from("scan,stage,faces,wall_s\n");
         for s in &self.samples {
-            let scan = if s.scan.contains([',', '"', '\n', '\r']) {
-                format!("\"{}\"", s.scan.replace('"', "\"\""))
-            } else {
-                s.scan.clone()
-            };
+            let scan = crate::batch_report::csv_field(&s.scan);
             out.push_str(&format!("{scan},{},{},{:.6}\n", s.stage, s.faces, s.wall_s));
         }
         out

@@ -34,6 +34,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::batch_report::csv_field;
 use crate::config::{Config, parse_value};
 use crate::error::{Error, Problem};
 use crate::report::RunReport;
@@ -544,10 +545,6 @@ fn summarise(rows: &[Row], n_combos: usize) -> Vec<Summary> {
             warm_median_s: median(warm),
         })
         .collect()
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_owned() }
 }
 
 fn opt<T: ToString>(v: Option<T>) -> String {
