@@ -6,6 +6,7 @@
 #![allow(clippy::unwrap_used)]
 
 mod common;
+mod scans;
 
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -434,15 +435,22 @@ fn a_killed_write_leaves_nothing_a_rerun_does_not_remove() {
     let o = s.run(&["convert", "@big.ply", "@reference.obj"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let reference = s.bytes("reference.obj");
-    let mut killed_mid_write = 0;
-    for delay_ms in [0, 5, 30] {
-        if kill_mid_write(&s, &["convert", "@big.ply", "@out.obj"], Duration::from_millis(delay_ms)) {
-            killed_mid_write += 1;
-            assert!(!s.p("out.obj").exists(), "a killed write never leaves a final name");
-        }
-        let _ = std::fs::remove_file(s.p("out.obj"));
-    }
-    assert!(killed_mid_write > 0, "no kill landed during a write");
+    // Frozen once its temporary holds a megabyte (flushed at least once, not yet renamed),
+    // then killed: the kill lands inside the write, whatever the host's load.
+    let mut child = common::cubist()
+        .args(["convert", &s.s("big.ply"), &s.s("out.obj")])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let frozen = scans::freeze_mid_write(s.dir.path(), Duration::from_secs(120), || {
+        child.try_wait().unwrap().is_some()
+    })
+    .expect("the write was seen in progress");
+    assert_eq!(frozen.pid, child.id());
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(frozen.path.exists(), "the killed writer's temporary stays behind");
+    assert!(!s.p("out.obj").exists(), "a killed write never leaves a final name");
     let o = s.run(&["convert", "@big.ply", "@out.obj"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(s.bytes("out.obj"), reference);
