@@ -55,7 +55,7 @@ NEEDED_MESHES = ["igea-loop-1m.ply", "igea.ply", "bumpy.obj"]
 # is four runs of the 1M scan; a stylization round converges bumpy on one thread and on two,
 # and every fifth round igea too (converging it takes a minute of CPU).
 MODES = {
-    "quick": {"decimation": 5, "stylize": 5, "upsample": 5, "io": 3, "pipeline": 4, "scaling": 1, "demo": 10},
+    "quick": {"decimation": 5, "stylize": 5, "upsample": 5, "io": 3, "pipeline": 8, "scaling": 1, "demo": 10},
     "full": {"decimation": 11, "stylize": 15, "upsample": 11, "io": 11, "pipeline": 11, "scaling": 3, "demo": 21},
 }
 COMPARISONS = ["decimation", "stylize", "upsample", "io", "pipeline", "scaling", "demo"]
