@@ -47,6 +47,29 @@ fn twin_jobs() -> (tempfile::TempDir, tempfile::TempDir, Vec<String>) {
     (local, cluster, names)
 }
 
+/// Runs the local batch of `local` (with `local_args`), and writes the Slurm script of
+/// `cluster`'s batch (`--array 4` and `emit_args`); returns the cluster's config and script.
+fn local_batch_and_script(
+    local: &Path,
+    cluster: &Path,
+    local_args: &[&str],
+    emit_args: &[&str],
+) -> (std::path::PathBuf, std::path::PathBuf) {
+    let out = cubist().arg("batch").arg(local.join("batch.toml")).args(local_args).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let config = cluster.join("batch.toml");
+    let script = cluster.join("batch.sbatch");
+    let out = cubist()
+        .arg("batch")
+        .arg(&config)
+        .args(["--emit-slurm", script.to_str().unwrap(), "--array", "4"])
+        .args(emit_args)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    (config, script)
+}
+
 fn sbatch_wait(script: &Path, extra: &[&str]) {
     let out = Command::new("sbatch").arg("--wait").args(extra).arg(script).output().unwrap();
     assert!(out.status.success(), "sbatch failed:\n{}\n{}", stdout(&out), stderr(&out));
@@ -67,19 +90,8 @@ fn array_job_matches_a_local_batch() {
     }
     let (local, cluster, names) = twin_jobs();
     assert!(names.len() >= 8);
-    let out =
-        cubist().arg("batch").arg(local.path().join("batch.toml")).args(["--jobs", "2"]).output().unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
-
-    let config = cluster.path().join("batch.toml");
-    let script = cluster.path().join("batch.sbatch");
-    let out = cubist()
-        .arg("batch")
-        .arg(&config)
-        .args(["--emit-slurm", script.to_str().unwrap(), "--array", "4", "--time", "10:00"])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
+    let (config, script) =
+        local_batch_and_script(local.path(), cluster.path(), &["--jobs", "2"], &["--time", "10:00"]);
     let text = fs::read_to_string(&script).unwrap();
     assert!(text.contains("#SBATCH --array=1-4") && text.contains("#SBATCH --mem="), "{text}");
     sbatch_wait(&script, &[]);
@@ -109,17 +121,7 @@ fn a_cancelled_task_is_completed_by_resubmitting() {
         return;
     }
     let (local, cluster, names) = twin_jobs();
-    let out = cubist().arg("batch").arg(local.path().join("batch.toml")).output().unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
-    let config = cluster.path().join("batch.toml");
-    let script = cluster.path().join("batch.sbatch");
-    let out = cubist()
-        .arg("batch")
-        .arg(&config)
-        .args(["--emit-slurm", script.to_str().unwrap(), "--array", "4"])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
+    let (config, script) = local_batch_and_script(local.path(), cluster.path(), &[], &[]);
 
     // Submit held, cancel task 2 before it runs anything, release the rest.
     let out = Command::new("sbatch").args(["--parsable", "--hold"]).arg(&script).output().unwrap();
@@ -188,17 +190,7 @@ fn a_task_cancelled_mid_write_is_completed_by_resubmitting() {
     }
     names.push("scans/big.ply".to_owned());
     names.sort();
-    let out = cubist().arg("batch").arg(local.path().join("batch.toml")).output().unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
-    let config = cluster.path().join("batch.toml");
-    let script = cluster.path().join("batch.sbatch");
-    let out = cubist()
-        .arg("batch")
-        .arg(&config)
-        .args(["--emit-slurm", script.to_str().unwrap(), "--array", "4"])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
+    let (config, script) = local_batch_and_script(local.path(), cluster.path(), &[], &[]);
     let out = Command::new("sbatch").arg("--parsable").arg(&script).output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let job = stdout(&out).trim().split(';').next().unwrap().to_owned();
