@@ -55,10 +55,10 @@ NEEDED_MESHES = ["igea-loop-1m.ply", "igea.ply", "bumpy.obj"]
 # is four runs of the 1M scan; a stylization round converges bumpy on one thread and on two,
 # and every fifth round igea too (converging it takes a minute of CPU).
 MODES = {
-    "quick": {"decimation": 5, "stylize": 5, "upsample": 5, "io": 3, "pipeline": 8, "scaling": 1, "demo": 10},
-    "full": {"decimation": 11, "stylize": 15, "upsample": 11, "io": 11, "pipeline": 11, "scaling": 3, "demo": 21},
+    "quick": {"decimation": 5, "stylize": 5, "upsample": 5, "io": 3, "pipeline": 8, "scaling": 1, "batch": 3, "demo": 10},
+    "full": {"decimation": 11, "stylize": 15, "upsample": 11, "io": 11, "pipeline": 11, "scaling": 3, "batch": 7, "demo": 21},
 }
-COMPARISONS = ["decimation", "stylize", "upsample", "io", "pipeline", "scaling", "demo"]
+COMPARISONS = ["decimation", "stylize", "upsample", "io", "pipeline", "scaling", "batch", "demo"]
 
 
 def ensure_venv(argv):
@@ -183,6 +183,7 @@ class Build:
         "stylize_bench": ("cubist-stylize", "bench", "stylize"),
         "upsample_bench": ("cubist-upsample", "bench", "upsample"),
         "io_bench": ("cubist-io", "bench", "io"),
+        "bench_batch": ("cubist", "example", "bench_batch"),
     }
 
     def plan(self, names):
@@ -969,6 +970,55 @@ def scaling(build, rounds, work, full):
     }
 
 
+BATCH_ROUND = re.compile(r"^round \d+: run in turn (?P<seq>[\d.]+) s, batch --jobs 2 (?P<bat>[\d.]+) s$", re.M)
+BATCH_UP_TO_DATE = re.compile(r"^up-to-date batch of 100 scans: min (?P<min>[\d.]+) s, median (?P<med>[\d.]+) s$", re.M)
+BATCH_COLLECTION = re.compile(r"^collection: (?P<what>.+)$", re.M)
+
+
+def batch(build, rounds, work, full):
+    """`crates/cli/examples/bench_batch.rs`: 16 scans of 20k-270k faces, `cubist run` on each
+    in turn against `cubist batch --jobs 2`, alternated rounds from empty caches; then an
+    up-to-date batch of 100 scans."""
+    build.get("cubist")
+    exe = build.get("bench_batch")
+    proc = subprocess.run([exe, "--rounds", str(rounds), "--dir", work], capture_output=True, text=True, cwd=ROOT)
+    if proc.returncode != 0:
+        raise Failed(f"`{shell([exe, '--rounds', rounds])}` exited with {proc.returncode}:\n{tail(proc.stderr)}")
+    found = [(float(m["seq"]), float(m["bat"])) for m in BATCH_ROUND.finditer(proc.stdout)]
+    up = BATCH_UP_TO_DATE.search(proc.stdout)
+    what = BATCH_COLLECTION.search(proc.stdout)
+    if not found or not up:
+        raise Failed(f"bench_batch printed no rounds:\n{tail(proc.stdout)}")
+    seq, bat = stats([a for a, _ in found]), stats([b for _, b in found])
+    ratio = stats([a / b for a, b in found])
+    cmd = f"`{bench_cmd('batch')}`"
+    return {
+        "lead": f"{what['what'] if what else '16 scans'}: each round runs `cubist run` on every scan one after "
+        "another (each run on all cores) and `cubist batch --jobs 2` (two one-thread workers), from empty caches, "
+        "alternating which goes first; the ratio is taken within each round. Then `cubist batch` over 100 small "
+        "scans whose outputs are all up to date.",
+        "tables": [
+            ("Collection wall time", STATS_HEADER,
+             [row3("`cubist run` on each in turn", seq, fmt_s), row3("`cubist batch --jobs 2`", bat, fmt_s)]),
+            ("Ratio, median (min-max)", ["", "ratio"], [["in turn / batch", ratio_cell(ratio, "x the throughput")]]),
+            ("Up to date", ["", "min", "median"],
+             [["batch of 100 up-to-date scans", fmt_s(float(up["min"])), fmt_s(float(up["med"]))]]),
+        ],
+        "headline": [
+            [
+                "`cubist batch --jobs 2`, 16 scans of 20k-270k faces, wall",
+                fmt_s(bat["median"]),
+                f"`cubist run` on each in turn: {fmt_s(seq['median'])}",
+                f"{ratio['median']:.2f}x the throughput",
+                cmd,
+            ],
+        ],
+        "commands": [f"`cargo build --release -p cubist --example bench_batch --bin cubist && "
+                     f"target/release/examples/bench_batch --rounds {rounds}`"],
+        "raw": {"rounds": found, "up_to_date_s": [float(up["min"]), float(up["med"])], "stdout": proc.stdout},
+    }
+
+
 def demo(build, rounds, work, full):
     exe = build.get("cubist")
     config = ROOT / "configs" / "demo.toml"
@@ -1016,6 +1066,7 @@ NEEDS = {
     "io": ["io_bench"],
     "pipeline": ["cubist"],
     "scaling": ["cubist"],
+    "batch": ["cubist", "bench_batch"],
     "demo": ["cubist"],
 }
 TITLES = {
@@ -1025,6 +1076,7 @@ TITLES = {
     "io": "Reading and writing PLY",
     "pipeline": "The pipeline on the 1M scan: cold, cached, rerun",
     "scaling": "The pipeline against the input's size, and on two threads",
+    "batch": "Many scans: `cubist batch --jobs 2` against `cubist run` on each in turn",
     "demo": "The demo job",
 }
 

@@ -42,7 +42,7 @@ PY
 # bench.py plans every comparison, and one round of the demo job goes end to end: built,
 # timed, and written as a document with the demo's table and a JSON file with one sample.
 plan=$(.venv/bin/python scripts/bench.py --quick --dry-run)
-for comparison in decimation stylize upsample io pipeline demo; do
+for comparison in decimation stylize upsample io pipeline scaling batch demo; do
     if ! grep -q "^run $comparison: " <<<"$plan"; then
         echo "bench.py --dry-run planned no $comparison" >&2
         exit 1
