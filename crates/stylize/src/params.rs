@@ -127,8 +127,8 @@ pub struct Params {
 /// with the pinned vertex either way, so the iterations and energies are the same bit for bit.
 /// It matters when results are compared: with [`Gauge::PinnedVertex`] two runs whose
 /// shapes agree closely but whose pinned vertices differ (a decimated mesh's first corner is
-/// not the full mesh's) are offset by how their shapes differ near their own pins, which issue
-/// 5 measured at half of the bunny's Hausdorff mean; [`Gauge::Centroid`] makes the offset the
+/// not the full mesh's) are offset by how their shapes differ near their own pins, measured at
+/// half of the bunny's Hausdorff mean; [`Gauge::Centroid`] makes the offset the
 /// least-squares one, so the two results only differ by their shapes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "snake_case")]

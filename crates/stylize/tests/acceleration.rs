@@ -1,4 +1,4 @@
-//! Issue 4's accelerated solver on shared meshes: Anderson reaches the plain run's final
+//! The accelerated solver on shared meshes: Anderson reaches the plain run's final
 //! energy (within 0.5%) in at least 3x fewer outer iterations.
 
 #![allow(clippy::unwrap_used)]
