@@ -58,10 +58,12 @@ def test_the_readme_example(tmp_path):
 def test_the_gil_is_released_during_a_stylization(pebble):
     V, F = pebble
     result = {}
+    # Four times the long run, so that it lasts well beyond the 0.2 s below on a fast host.
+    longer = dict(LONG, max_iterations=4 * LONG["max_iterations"])
 
     def work():
         start = time.perf_counter()
-        result["report"] = cubist.stylize(V, F, **LONG)[1]
+        result["report"] = cubist.stylize(V, F, **longer)[1]
         result["seconds"] = time.perf_counter() - start
 
     worker = threading.Thread(target=work)
@@ -71,7 +73,7 @@ def test_the_gil_is_released_during_a_stylization(pebble):
         ticks += 1
         time.sleep(0.001)
     worker.join()
-    assert result["report"]["iterations"] == LONG["max_iterations"]
+    assert result["report"]["iterations"] == longer["max_iterations"]
     # With the GIL held for the whole call this thread would wake up about once; released,
     # it wakes up every millisecond or so (at least a fifth as often on a loaded machine).
     assert result["seconds"] > 0.2, result
